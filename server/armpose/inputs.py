@@ -1,0 +1,170 @@
+"""What a solve needs, as arrays, and its validation (one place, field paths named).
+
+Frames are validated one by one so that a batch can report a bad frame by index and
+still answer the others (``BatchInput.validate`` returns the errors, it does not raise).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from armpose.camera import Camera
+from armpose.errors import InvalidInputError
+
+# Body frame in the camera when nothing is given: upright, facing the camera (SPEC §2).
+# Columns are the body axes (x = the person's right, y = up, z = backwards) in camera axes.
+FACING_CAMERA = np.diag([-1.0, -1.0, 1.0])
+SIDES = ("right", "left")
+
+
+@dataclass(frozen=True)
+class SolveOptions:
+    """Tunable parts of the solver and the ranking.
+
+    Attributes:
+        pixel_sigma_px: standard deviation of the keypoint noise [px]; scales the soft
+            limit margin, the miss tolerance and the covariance.
+        limit_margin_sigmas: soft joint-limit margin, in standard deviations of the
+            angular noise that ``pixel_sigma_px`` causes.
+        miss_tolerance_sigmas: a ray may miss its sphere by this many σ (converted to
+            metres at the shoulder's depth) and still count as a graze.
+        double_root_tol_m: half-chord below which the two roots of a sphere are one [m].
+        straight_arm_tol_rad: elbow flexion below which θ3 is flagged unobservable [rad].
+        min_confidence: keypoints below this confidence make the frame LOW_CONFIDENCE.
+        weight_limit, weight_comfort, weight_geometry: weights of the cost parts.
+    """
+
+    pixel_sigma_px: float = 1.0
+    limit_margin_sigmas: float = 3.0
+    miss_tolerance_sigmas: float = 3.0
+    double_root_tol_m: float = 1e-7
+    straight_arm_tol_rad: float = 1e-3
+    min_confidence: float = 0.05
+    weight_limit: float = 10.0
+    weight_comfort: float = 1.0
+    weight_geometry: float = 1.0
+
+    def validate(self, prefix: str = "options") -> None:
+        """Raise :class:`InvalidInputError` for a negative or non-finite option."""
+        for name, value in self.__dict__.items():
+            if not np.isfinite(value) or value < 0:
+                raise InvalidInputError(f"{prefix}.{name}", f"must be finite and >= 0, got {value!r}")
+
+
+@dataclass
+class BatchInput:
+    """N frames of one arm seen by one camera. Shapes are per frame (N, ...).
+
+    Attributes:
+        camera: intrinsics.
+        elbow_px, wrist_px: (N, 2) keypoints [px].
+        shoulder_in_camera_m: (N, 3) shoulder centre in the camera frame [m] (already
+            resolved from its mode, see :func:`shoulder_from_depth`).
+        upper_arm_m, forearm_m: (N,) segment lengths [m].
+        rotation_camera_body: (N, 3, 3) body frame in the camera (columns: the person's
+            right, up, backwards), default :data:`FACING_CAMERA`.
+        elbow_confidence, wrist_confidence: (N,) detector confidences in [0, 1].
+        side: ``"right"`` or ``"left"``.
+    """
+
+    camera: Camera
+    elbow_px: np.ndarray
+    wrist_px: np.ndarray
+    shoulder_in_camera_m: np.ndarray
+    upper_arm_m: np.ndarray
+    forearm_m: np.ndarray
+    rotation_camera_body: np.ndarray
+    elbow_confidence: np.ndarray
+    wrist_confidence: np.ndarray
+    side: str = "right"
+    field_names: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def n(self) -> int:
+        """Number of frames."""
+        return int(self.elbow_px.shape[0])
+
+    @classmethod
+    def build(cls, camera: Camera, elbow_px, wrist_px, shoulder_in_camera_m, upper_arm_m, forearm_m,
+              rotation_camera_body=None, elbow_confidence=None, wrist_confidence=None,
+              side: str = "right") -> "BatchInput":
+        """Broadcast per-batch values to per-frame arrays and check shapes (raises)."""
+        elbow_px = _array(elbow_px, "elbow_px", (None, 2))
+        n = elbow_px.shape[0]
+        if side not in SIDES:
+            raise InvalidInputError("side", f"must be 'right' or 'left', got {side!r}")
+        rot = FACING_CAMERA if rotation_camera_body is None else rotation_camera_body
+        return cls(
+            camera=camera,
+            elbow_px=elbow_px,
+            wrist_px=_array(wrist_px, "wrist_px", (n, 2)),
+            shoulder_in_camera_m=_broadcast(shoulder_in_camera_m, "shoulder_in_camera_m", (n, 3)),
+            upper_arm_m=_broadcast(upper_arm_m, "upper_arm_m", (n,)),
+            forearm_m=_broadcast(forearm_m, "forearm_m", (n,)),
+            rotation_camera_body=_broadcast(rot, "torso_rotation", (n, 3, 3)),
+            elbow_confidence=_broadcast(1.0 if elbow_confidence is None else elbow_confidence,
+                                        "elbow_confidence", (n,)),
+            wrist_confidence=_broadcast(1.0 if wrist_confidence is None else wrist_confidence,
+                                        "wrist_confidence", (n,)),
+            side=side,
+        )
+
+    def validate(self) -> list[InvalidInputError]:
+        """Check every frame; return one error per bad frame (first bad field), in order."""
+        bad: dict[int, InvalidInputError] = {}
+
+        def check(mask: np.ndarray, name: str, reason: str) -> None:
+            for i in np.flatnonzero(mask):
+                bad.setdefault(int(i), InvalidInputError(name, reason, frame=int(i)))
+
+        check(~np.isfinite(self.elbow_px).all(axis=1), "elbow_px", "must be finite (got NaN or inf)")
+        check(~np.isfinite(self.wrist_px).all(axis=1), "wrist_px", "must be finite (got NaN or inf)")
+        shoulder = self.shoulder_in_camera_m
+        check(~np.isfinite(shoulder).all(axis=1), "shoulder", "must be finite (got NaN or inf)")
+        with np.errstate(invalid="ignore"):
+            check(~(shoulder[:, 2] > 0), "shoulder", "must be in front of the camera (z > 0)")
+            for name in ("upper_arm_m", "forearm_m"):
+                value = getattr(self, name)
+                check(~np.isfinite(value), name, "must be finite")
+                check(~(value > 0), name, "segment length must be > 0")
+            rot = self.rotation_camera_body
+            finite = np.isfinite(rot).all(axis=(1, 2))
+            check(~finite, "torso_rotation", "must be finite")
+            safe = np.where(finite[:, None, None], rot, np.eye(3))
+            ortho = np.abs(np.einsum("nji,njk->nik", safe, safe) - np.eye(3)).max(axis=(1, 2)) < 1e-6
+            check(~ortho, "torso_rotation", "must be a rotation matrix (RᵀR = I within 1e-6)")
+            check(np.linalg.det(safe) < 0, "torso_rotation", "must be a proper rotation (det = +1)")
+            for name in ("elbow_confidence", "wrist_confidence"):
+                value = getattr(self, name)
+                check(~((value >= 0) & (value <= 1)), name, "must be in [0, 1]")
+        return [bad[i] for i in sorted(bad)]
+
+
+def shoulder_from_depth(camera: Camera, shoulder_px, depth_m) -> np.ndarray:
+    """Shoulder centres (N, 3) [m] from their pixels (N, 2) and depths Z0 (N,) (SPEC §5 b, c).
+
+    ``P1 = Z0 · d1 / d1_z``; the scale-free mode is ``depth_m = 1``.
+    """
+    px = np.atleast_2d(np.asarray(shoulder_px, dtype=float))
+    depth = np.broadcast_to(np.asarray(depth_m, dtype=float), px.shape[:1])
+    return camera.pixels_to_rays(px) * depth[:, None]
+
+
+def _array(value, name: str, shape: tuple) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(name, f"must be numbers: {exc}") from exc
+    if arr.ndim != len(shape) or any(want is not None and got != want for got, want in zip(arr.shape, shape)):
+        raise InvalidInputError(name, f"must have shape {tuple('N' if s is None else s for s in shape)}, got {arr.shape}")
+    return arr
+
+
+def _broadcast(value, name: str, shape: tuple) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=float)
+        return np.ascontiguousarray(np.broadcast_to(arr, shape))
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(name, f"cannot be read as shape {shape}: {exc}") from exc

@@ -1,0 +1,1 @@
+"""The biomechanical arm model: DH table, model file, URDF, Pinocchio kinematics."""
