@@ -100,7 +100,7 @@ def solve_batch(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions = Sol
     wrist_torso = np.einsum("nij,nkj->nki", torso_from_cam, wrist_cam - shoulder[:, None, :])
     u = np.einsum("nij,nkj->nki", base_from_cam, upper) / l1[:, None, None]
     f = np.einsum("nij,nkj->nki", base_from_cam, fore) / l2[:, None, None]
-    # A Δ<0 fallback makes a segment shorter than its length: use its direction.
+    # A Δ<0 fallback makes a segment longer than its length (by the miss): use its direction.
     u /= np.linalg.norm(u, axis=-1, keepdims=True)
     f /= np.maximum(np.linalg.norm(f, axis=-1, keepdims=True), 1e-300)
     q3_default = None if default_q3 is None else np.asarray(default_q3, dtype=float)[:, None]
