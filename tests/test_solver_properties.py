@@ -125,3 +125,23 @@ def test_batch_input_is_validated_per_frame():
     inp = BatchInput.build(cam, [[900, 700], [np.nan, 1]], [[880, 860], [1, 1]], [0, 0, 2.5], 0.3, 0.27)
     errors = inp.validate()
     assert [(e.frame, e.field) for e in errors] == [(1, "elbow_px")]
+
+
+def test_chunked_threaded_batch_equals_one_chunk():
+    """Batches larger than a chunk run on threads; the answer is the same, errors keep their index."""
+    from armpose.batch import CHUNK_FRAMES, _solve_chunk, solve_batch
+
+    scene = Scene(Camera(1400, 1400, 960, 540), np.array([-0.2, -0.3, 2.5]), yaw_rotation(0.2), 0.3, 0.27)
+    n = 2 * CHUNK_FRAMES + 17
+    q = random_postures(np.random.default_rng(11), SPEC, n)
+    elbow, wrist = scene.points_in_camera(SPEC, q)
+    pe = scene.camera.project(elbow)
+    pe[CHUNK_FRAMES + 5] = np.nan
+    inp = scene.batch_input(pe, scene.camera.project(wrist))
+    options = SolveOptions(pixel_sigma_px=1.0)
+    whole = _solve_chunk(SPEC, inp, options, None)
+    for threads in (1, 2):
+        chunked = solve_batch(SPEC, inp, options, threads=threads)
+        for name in ("valid", "joint_angles_rad", "elbow_in_camera_m", "total_cost", "order", "flags", "status"):
+            assert np.array_equal(getattr(chunked, name), getattr(whole, name)), name
+        assert [(e.frame, e.field) for e in chunked.errors] == [(CHUNK_FRAMES + 5, "elbow_px")]

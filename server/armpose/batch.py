@@ -9,10 +9,14 @@ Pinocchio; tests hold the two to 1e-9.
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 
 from armpose import ray_sphere
 from armpose.flags import CandidateFlag as F
+from armpose.errors import InvalidInputError
 from armpose.flags import FrameStatus
 from armpose.inputs import BatchInput, SolveOptions
 from armpose.inverse import joint_values
@@ -40,8 +44,18 @@ def camera_to_arm_rotations(inp: BatchInput, spec: ArmModelSpec) -> tuple[np.nda
     return body_from_camera, base_from_torso @ body_from_camera
 
 
+CHUNK_FRAMES = 8192  # keeps a chunk's temporaries in cache
+
+
+def _rotate(rotations: np.ndarray, vectors: np.ndarray, shared: bool) -> np.ndarray:
+    """Apply per-frame rotations (N, 3, 3) to vectors (N, K, 3); one matmul when shared."""
+    if shared:
+        return vectors @ rotations[0].T
+    return np.einsum("nij,nkj->nki", rotations, vectors)
+
+
 def solve_batch(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions = SolveOptions(),
-                default_q3: np.ndarray | None = None) -> BatchSolution:
+                default_q3: np.ndarray | None = None, threads: int | None = None) -> BatchSolution:
     """Solve N frames; bad frames are reported in ``errors`` and get no candidate.
 
     Args:
@@ -50,7 +64,44 @@ def solve_batch(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions = Sol
         options: noise level, tolerances, cost weights.
         default_q3: (N,) humeral rotation to use where it is unobservable (straight arm),
             e.g. the previous frame's [rad]; default: the middle of its range.
+        threads: worker threads over chunks of :data:`CHUNK_FRAMES` frames (numpy
+            releases the GIL); default: one per core, at most 2 … ``os.cpu_count()``.
     """
+    n = inp.n
+    if n <= CHUNK_FRAMES:
+        return _solve_chunk(spec, inp, options, default_q3)
+    bounds = [(a, min(a + CHUNK_FRAMES, n)) for a in range(0, n, CHUNK_FRAMES)]
+    q3 = None if default_q3 is None else np.asarray(default_q3, dtype=float)
+    work = [(inp.slice(a, b), None if q3 is None else q3[a:b]) for a, b in bounds]
+    workers = threads or min(os.cpu_count() or 1, 4)
+    out: BatchSolution | None = None
+    errors: list = []
+
+    def run(index: int) -> None:
+        nonlocal out
+        part = _solve_chunk(spec, work[index][0], options, work[index][1])
+        a, b = bounds[index]
+        if out is None:  # first chunk allocates the full arrays (main thread, see below)
+            raise RuntimeError("output not allocated")
+        part.copy_into(out, a, b)
+        errors.extend(InvalidInputError(e.field, e.reason, frame=e.frame + a) for e in part.errors)
+
+    first = _solve_chunk(spec, work[0][0], options, work[0][1])
+    out = BatchSolution.empty_like(first, n)
+    first.copy_into(out, *bounds[0])
+    errors.extend(first.errors)
+    if workers > 1:
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            list(pool.map(run, range(1, len(work))))
+    else:
+        for i in range(1, len(work)):
+            run(i)
+    out.errors = sorted(errors, key=lambda e: e.frame)
+    return out
+
+
+def _solve_chunk(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions,
+                 default_q3: np.ndarray | None) -> BatchSolution:
     errors = inp.validate()
     n = inp.n
     bad = np.zeros(n, bool)
@@ -96,10 +147,11 @@ def solve_batch(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions = Sol
     torso_from_cam, base_from_cam = camera_to_arm_rotations(inp, spec)
     upper = elbow_cam - shoulder[:, None, :]
     fore = wrist_cam - elbow_cam
-    elbow_torso = np.einsum("nij,nkj->nki", torso_from_cam, upper)
-    wrist_torso = np.einsum("nij,nkj->nki", torso_from_cam, wrist_cam - shoulder[:, None, :])
-    u = np.einsum("nij,nkj->nki", base_from_cam, upper) / l1[:, None, None]
-    f = np.einsum("nij,nkj->nki", base_from_cam, fore) / l2[:, None, None]
+    shared = bool(np.all(inp.rotation_camera_body == inp.rotation_camera_body[:1]))
+    elbow_torso = _rotate(torso_from_cam, upper, shared)
+    wrist_torso = elbow_torso + _rotate(torso_from_cam, fore, shared)
+    u = _rotate(base_from_cam, upper, shared) / l1[:, None, None]
+    f = _rotate(base_from_cam, fore, shared) / l2[:, None, None]
     # A Δ<0 fallback makes a segment longer than its length (by the miss): use its direction.
     u /= np.linalg.norm(u, axis=-1, keepdims=True)
     f /= np.maximum(np.linalg.norm(f, axis=-1, keepdims=True), 1e-300)

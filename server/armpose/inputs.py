@@ -6,7 +6,7 @@ still answer the others (``BatchInput.validate`` returns the errors, it does not
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -110,6 +110,12 @@ class BatchInput:
                                         "wrist_confidence", (n,)),
             side=side,
         )
+
+    def slice(self, start: int, stop: int) -> "BatchInput":
+        """Frames ``start:stop`` (views, no copy)."""
+        per_frame = ("elbow_px", "wrist_px", "shoulder_in_camera_m", "upper_arm_m", "forearm_m",
+                     "rotation_camera_body", "elbow_confidence", "wrist_confidence")
+        return replace(self, **{name: getattr(self, name)[start:stop] for name in per_frame})
 
     def validate(self) -> list[InvalidInputError]:
         """Check every frame; return one error per bad frame (first bad field), in order."""

@@ -112,6 +112,21 @@ class BatchSolution:
         """Number of frames."""
         return int(self.status.shape[0])
 
+    @classmethod
+    def empty_like(cls, part: "BatchSolution", n: int) -> "BatchSolution":
+        """Uninitialised arrays for ``n`` frames with the dtypes and trailing shapes of ``part``."""
+        arrays = {name: None if getattr(part, name) is None else
+                  np.empty((n,) + getattr(part, name).shape[1:], getattr(part, name).dtype)
+                  for name in cls.__dataclass_fields__ if name != "errors"}
+        return cls(errors=[], **arrays)
+
+    def copy_into(self, out: "BatchSolution", start: int, stop: int) -> None:
+        """Write this chunk's arrays into frames ``start:stop`` of ``out`` (errors excluded)."""
+        for name in self.__dataclass_fields__:
+            value = getattr(self, name)
+            if name != "errors" and value is not None:
+                getattr(out, name)[start:stop] = value
+
     def candidate(self, frame: int, slot: int) -> Candidate:
         """The candidate in ``slot`` of ``frame`` as a dataclass."""
         i, k = frame, slot
