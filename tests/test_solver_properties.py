@@ -129,7 +129,8 @@ def test_batch_input_is_validated_per_frame():
 
 def test_chunked_threaded_batch_equals_one_chunk():
     """Batches larger than a chunk run on threads; the answer is the same, errors keep their index."""
-    from armpose.batch import CHUNK_FRAMES, _solve_chunk, solve_batch
+    import armpose.batch as batch
+    from armpose.batch import CHUNK_FRAMES, solve_batch
 
     scene = Scene(Camera(1400, 1400, 960, 540), np.array([-0.2, -0.3, 2.5]), yaw_rotation(0.2), 0.3, 0.27)
     n = 2 * CHUNK_FRAMES + 17
@@ -139,7 +140,11 @@ def test_chunked_threaded_batch_equals_one_chunk():
     pe[CHUNK_FRAMES + 5] = np.nan
     inp = scene.batch_input(pe, scene.camera.project(wrist))
     options = SolveOptions(pixel_sigma_px=1.0)
-    whole = _solve_chunk(SPEC, inp, options, None)
+    saved, batch.CHUNK_FRAMES = batch.CHUNK_FRAMES, n
+    try:
+        whole = solve_batch(SPEC, inp, options)
+    finally:
+        batch.CHUNK_FRAMES = saved
     for threads in (1, 2):
         chunked = solve_batch(SPEC, inp, options, threads=threads)
         for name in ("valid", "joint_angles_rad", "elbow_in_camera_m", "total_cost", "order", "flags", "status"):

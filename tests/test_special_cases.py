@@ -183,3 +183,13 @@ def test_low_confidence_frame_has_status_and_no_candidates():
     sol = SOLVER.solve_arrays(inp)
     assert sol.status.tolist() == [FrameStatus.OK, FrameStatus.LOW_CONFIDENCE]
     assert sol.count[1] == 0
+
+
+def test_double_root_is_the_papers_eq_9():
+    """Paper eq. 9: at Δ = 0, λ = (x̃ X1 + ỹ Y1 + Z1) / (x̃² + ỹ² + 1)."""
+    elbow = tangent_point(SHOULDER, L1, np.array([0.3, 1.0, 0.0]))
+    ray = CAM.pixels_to_rays(CAM.project(elbow[None]))[0]
+    lam = (ray[0] * SHOULDER[0] + ray[1] * SHOULDER[1] + SHOULDER[2]) / (ray[0] ** 2 + ray[1] ** 2 + 1)
+    wrist = elbow + L2 * np.array([0.0, 0.6, -0.8])
+    frame = solve_points(elbow, wrist).frame(0)
+    assert_close(frame.candidates[0].elbow_in_camera_m, lam * ray, 1e-12, "eq. 9")

@@ -44,14 +44,14 @@ def camera_to_arm_rotations(inp: BatchInput, spec: ArmModelSpec) -> tuple[np.nda
     return body_from_camera, base_from_torso @ body_from_camera
 
 
-CHUNK_FRAMES = 8192  # keeps a chunk's temporaries in cache
+CHUNK_FRAMES = 4096  # keeps a chunk's temporaries in cache
 
 
-def _rotate(rotations: np.ndarray, vectors: np.ndarray, shared: bool) -> np.ndarray:
-    """Apply per-frame rotations (N, 3, 3) to vectors (N, K, 3); one matmul when shared."""
-    if shared:
-        return vectors @ rotations[0].T
-    return np.einsum("nij,nkj->nki", rotations, vectors)
+def _rotate(rotations: np.ndarray, v: tuple, shared: bool) -> tuple:
+    """Apply per-frame rotations (N, 3, 3) to a component triple of (N, K) arrays."""
+    r = rotations[0] if shared else rotations[:, :, :, None]  # scalars, or (N, 1) columns
+    return tuple(r[i, 0] * v[0] + r[i, 1] * v[1] + r[i, 2] * v[2] for i in range(3)) if shared else \
+        tuple(r[:, i, 0] * v[0] + r[:, i, 1] * v[1] + r[:, i, 2] * v[2] for i in range(3))
 
 
 def solve_batch(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions = SolveOptions(),
@@ -65,146 +65,148 @@ def solve_batch(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions = Sol
         default_q3: (N,) humeral rotation to use where it is unobservable (straight arm),
             e.g. the previous frame's [rad]; default: the middle of its range.
         threads: worker threads over chunks of :data:`CHUNK_FRAMES` frames (numpy
-            releases the GIL); default: one per core, at most 2 … ``os.cpu_count()``.
+            releases the GIL); default: ``os.cpu_count()``, at most 4.
     """
     n = inp.n
-    if n <= CHUNK_FRAMES:
-        return _solve_chunk(spec, inp, options, default_q3)
-    bounds = [(a, min(a + CHUNK_FRAMES, n)) for a in range(0, n, CHUNK_FRAMES)]
+    out = BatchSolution.allocate(n)
+    bounds = [(a, min(a + CHUNK_FRAMES, n)) for a in range(0, n, CHUNK_FRAMES)] or [(0, 0)]
     q3 = None if default_q3 is None else np.asarray(default_q3, dtype=float)
-    work = [(inp.slice(a, b), None if q3 is None else q3[a:b]) for a, b in bounds]
-    workers = threads or min(os.cpu_count() or 1, 4)
-    out: BatchSolution | None = None
-    errors: list = []
 
-    def run(index: int) -> None:
-        nonlocal out
-        part = _solve_chunk(spec, work[index][0], options, work[index][1])
-        a, b = bounds[index]
-        if out is None:  # first chunk allocates the full arrays (main thread, see below)
-            raise RuntimeError("output not allocated")
-        part.copy_into(out, a, b)
-        errors.extend(InvalidInputError(e.field, e.reason, frame=e.frame + a) for e in part.errors)
+    def run(bound: tuple[int, int]) -> list:
+        a, b = bound
+        part = inp if (a, b) == (0, n) else inp.slice(a, b)
+        return _solve_chunk(spec, part, options, None if q3 is None else q3[a:b], out, a)
 
-    first = _solve_chunk(spec, work[0][0], options, work[0][1])
-    out = BatchSolution.empty_like(first, n)
-    first.copy_into(out, *bounds[0])
-    errors.extend(first.errors)
+    workers = min(threads or min(os.cpu_count() or 1, 4), len(bounds))
     if workers > 1:
         with ThreadPoolExecutor(max_workers=workers) as pool:
-            list(pool.map(run, range(1, len(work))))
+            chunk_errors = list(pool.map(run, bounds))
     else:
-        for i in range(1, len(work)):
-            run(i)
-    out.errors = sorted(errors, key=lambda e: e.frame)
+        chunk_errors = [run(bound) for bound in bounds]
+    out.errors = [e for errors in chunk_errors for e in errors]
     return out
 
 
-def _solve_chunk(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions,
-                 default_q3: np.ndarray | None) -> BatchSolution:
-    errors = inp.validate()
+def _solve_chunk(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions, default_q3: np.ndarray | None,
+                 out: BatchSolution, start: int) -> list[InvalidInputError]:
+    """Solve one chunk into frames ``start:start+N`` of ``out``; return its input errors
+    (frame indices of the whole batch). Arrays are kept per component, (N,) per frame or
+    (N, 4) per slot."""
+    errors = [InvalidInputError(e.field, e.reason, frame=e.frame + start) for e in inp.validate()]
     n = inp.n
     bad = np.zeros(n, bool)
-    bad[[e.frame for e in errors]] = True
+    bad[[e.frame - start for e in errors]] = True
     low_conf = ~bad & ((inp.elbow_confidence < options.min_confidence)
                        | (inp.wrist_confidence < options.min_confidence))
     skip = bad | low_conf
-    shoulder = np.where(skip[:, None], np.array([0.0, 0.0, 1.0]), inp.shoulder_in_camera_m)
-    l1 = np.where(skip, 0.5, inp.upper_arm_m)
-    l2 = np.where(skip, 0.5, inp.forearm_m)
-    elbow_px = np.where(skip[:, None], 0.0, inp.elbow_px)
-    wrist_px = np.where(skip[:, None], 0.0, inp.wrist_px)
+    shoulder, l1, l2, elbow_px, wrist_px = (inp.shoulder_in_camera_m, inp.upper_arm_m, inp.forearm_m,
+                                            inp.elbow_px, inp.wrist_px)
+    if skip.any():  # harmless placeholders, so that nothing below meets NaN or zero
+        shoulder = np.where(skip[:, None], np.array([0.0, 0.0, 1.0]), shoulder)
+        l1, l2 = np.where(skip, 0.5, l1), np.where(skip, 0.5, l2)
+        elbow_px, wrist_px = np.where(skip[:, None], 0.0, elbow_px), np.where(skip[:, None], 0.0, wrist_px)
     camera = inp.camera
-
     d_elbow = camera.pixels_to_rays(elbow_px)
     d_wrist = camera.pixels_to_rays(wrist_px)
+    sx, sy, sz = shoulder[:, 0], shoulder[:, 1], shoulder[:, 2]
     # Noise scales at the shoulder's depth: one pixel is `metres_per_px` metres there.
-    f_mean = 0.5 * (camera.fx + camera.fy)
-    metres_per_px = shoulder[:, 2] / f_mean
+    metres_per_px = sz * (2.0 / (camera.fx + camera.fy))
     sigma_m = options.pixel_sigma_px * metres_per_px
-    miss_tol = np.maximum(options.miss_tolerance_sigmas * sigma_m, options.double_root_tol_m)
+    miss_tol = np.maximum(options.miss_tolerance_sigmas * sigma_m, options.double_root_tol_m)[:, None]
 
-    elbow_hits = ray_sphere.intersect(d_elbow, shoulder, l1, options.double_root_tol_m)
-    elbows = elbow_hits.lam[:, :, None] * d_elbow[:, None, :]                      # (N, 2, 3)
-    wrist_hits = ray_sphere.intersect(np.repeat(d_wrist, 2, axis=0), elbows.reshape(-1, 3),
-                                      np.repeat(l2, 2), options.double_root_tol_m)
-    wrists = wrist_hits.lam.reshape(n, 2, 2)[..., None] * d_wrist[:, None, None, :]  # (N, 2, 2, 3)
-
-    e_slot, w_slot = ELBOW_OF_SLOT, WRIST_OF_SLOT
-    wrist_valid = wrist_hits.valid.reshape(n, 2, 2)
-    wrist_missed = wrist_hits.missed.reshape(n, 2)[:, e_slot]
-    wrist_miss = wrist_hits.miss_m.reshape(n, 2)[:, e_slot]
-    valid = elbow_hits.valid[:, e_slot] & wrist_valid[:, e_slot, w_slot]
-    valid &= ~(wrist_missed & (wrist_miss > miss_tol[:, None]))  # SPEC §4.3: eliminated branch
+    # Elbow roots (N,), then elbow points (N, 2): [near, far].
+    eh = ray_sphere.intersect((d_elbow[:, 0], d_elbow[:, 1], d_elbow[:, 2]), (sx, sy, sz), l1,
+                              options.double_root_tol_m)
+    lam_e = np.stack([eh.near, eh.far], axis=1)
+    ex2, ey2, ez2 = lam_e * d_elbow[:, 0:1], lam_e * d_elbow[:, 1:2], lam_e * d_elbow[:, 2:3]
+    # Wrist roots per elbow root (N, 2), then the four slots (N, 4): slot = 2·elbow + wrist.
+    wx, wy, wz = d_wrist[:, 0:1], d_wrist[:, 1:2], d_wrist[:, 2:3]
+    wh = ray_sphere.intersect((wx, wy, wz), (ex2, ey2, ez2), l2[:, None], options.double_root_tol_m)
+    lam_w = np.stack([wh.near, wh.far], axis=2).reshape(n, SLOTS)
+    wrist_cam = (lam_w * wx, lam_w * wy, lam_w * wz)
+    elbow_cam = tuple(np.repeat(c, 2, axis=1) for c in (ex2, ey2, ez2))
+    wrist_missed = np.repeat(wh.missed, 2, axis=1)
+    wrist_miss = np.repeat(wh.miss_m, 2, axis=1)
+    wrist_valid = np.stack([wh.near_valid, wh.far_valid], axis=2).reshape(n, SLOTS)
+    elbow_valid = np.repeat(np.stack([eh.near_valid, eh.far_valid], axis=1), 2, axis=1)
+    valid = elbow_valid & wrist_valid & ~(wrist_missed & (wrist_miss > miss_tol))  # SPEC §4.3
     valid &= ~skip[:, None]
+    elbow_miss = eh.miss_m[:, None]
+    elbow_inc = eh.incidence[:, None]
+    wrist_inc = np.repeat(wh.incidence, 2, axis=1)
 
-    elbow_cam = elbows[:, e_slot]                                                   # (N, 4, 3)
-    wrist_cam = wrists[:, e_slot, w_slot]
-    elbow_miss = elbow_hits.miss_m[:, None].repeat(SLOTS, 1)
-    elbow_inc = elbow_hits.incidence[:, None].repeat(SLOTS, 1)
-    wrist_inc = wrist_hits.incidence.reshape(n, 2)[:, e_slot]
-
+    # Segments in camera axes, then in torso and DH base axes.
+    upper = tuple(e - s[:, None] for e, s in zip(elbow_cam, (sx, sy, sz)))
+    fore = tuple(w - e for w, e in zip(wrist_cam, elbow_cam))
     torso_from_cam, base_from_cam = camera_to_arm_rotations(inp, spec)
-    upper = elbow_cam - shoulder[:, None, :]
-    fore = wrist_cam - elbow_cam
     shared = bool(np.all(inp.rotation_camera_body == inp.rotation_camera_body[:1]))
     elbow_torso = _rotate(torso_from_cam, upper, shared)
-    wrist_torso = elbow_torso + _rotate(torso_from_cam, fore, shared)
-    u = _rotate(base_from_cam, upper, shared) / l1[:, None, None]
-    f = _rotate(base_from_cam, fore, shared) / l2[:, None, None]
-    # A Δ<0 fallback makes a segment longer than its length (by the miss): use its direction.
-    u /= np.linalg.norm(u, axis=-1, keepdims=True)
-    f /= np.maximum(np.linalg.norm(f, axis=-1, keepdims=True), 1e-300)
+    wrist_torso = tuple(e + f for e, f in zip(elbow_torso, _rotate(torso_from_cam, fore, shared)))
+    u = _normalise(_rotate(base_from_cam, upper, shared))
+    f = _normalise(_rotate(base_from_cam, fore, shared))  # a Δ<0 fallback changes the length: keep the direction
     q3_default = None if default_q3 is None else np.asarray(default_q3, dtype=float)[:, None]
     inv = joint_values(u, f, spec.theta_offset_rad, spec.lower_rad, spec.upper_rad,
                        options.straight_arm_tol_rad, q3_default)
 
-    sigma_seg1 = options.pixel_sigma_px * metres_per_px / l1
-    sigma_seg2 = options.pixel_sigma_px * metres_per_px / l2
-    margins = angular_margins(sigma_seg1[:, None], sigma_seg2[:, None], inv, options.limit_margin_sigmas)
+    sigma_seg1 = (options.pixel_sigma_px * metres_per_px / l1)[:, None]
+    sigma_seg2 = (options.pixel_sigma_px * metres_per_px / l2)[:, None]
+    margins = angular_margins(sigma_seg1, sigma_seg2, inv, options.limit_margin_sigmas)
     branch, q, limit_dist, limit_cost, comfort_cost, within = choose_branches(
         inv, spec.lower_rad, spec.upper_rad, spec.comfort_q_rad, margins,
         options.weight_limit, options.weight_comfort)
-    geometry = geometry_cost(elbow_miss, wrist_miss, elbow_inc, wrist_inc, miss_tol[:, None])
-    gross = (elbow_miss > miss_tol[:, None]) | (wrist_miss > miss_tol[:, None])
+    geometry = geometry_cost(elbow_miss, wrist_miss, elbow_inc, wrist_inc, miss_tol)
+    gross = (elbow_miss > miss_tol) | (wrist_miss > miss_tol)
     plausible = within & ~gross & valid
 
-    flags = np.zeros((n, SLOTS), np.uint32)
-    low_inc = (elbow_inc < 0.1) | (wrist_inc < 0.1)
-    for mask, bit in (
-        (elbow_hits.double[:, None], F.ELBOW_DOUBLE_ROOT),
-        (wrist_hits.double.reshape(n, 2)[:, e_slot], F.WRIST_DOUBLE_ROOT),
-        (elbow_hits.missed[:, None], F.ELBOW_RAY_MISSED),
+    bits = (
+        (eh.double[:, None], F.ELBOW_DOUBLE_ROOT),
+        (np.repeat(wh.double, 2, axis=1), F.WRIST_DOUBLE_ROOT),
+        (eh.missed[:, None], F.ELBOW_RAY_MISSED),
         (wrist_missed, F.WRIST_RAY_MISSED),
         (inv.straight, F.STRAIGHT_ARM),
         (inv.shoulder_singular, F.SHOULDER_SINGULAR),
         (~within, F.OUTSIDE_LIMITS),
         (gross, F.GROSS_MISS),
-        (low_inc, F.LOW_INCIDENCE),
-    ):
-        flags |= np.where(mask, np.uint32(bit), np.uint32(0))
+        ((elbow_inc < 0.1) | (wrist_inc < 0.1), F.LOW_INCIDENCE),
+    )
+    flags = np.zeros((n, SLOTS), np.uint32)
+    for mask, bit in bits:
+        flags |= mask.astype(np.uint32) << np.uint32(int(bit).bit_length() - 1)
+    flags *= valid
 
-    cost = np.stack([limit_cost, comfort_cost, geometry, np.zeros_like(geometry)], axis=-1)
     total = (options.weight_limit * limit_cost + options.weight_comfort * comfort_cost
              + options.weight_geometry * geometry)
-    keep = valid[..., None]
-    sort_key = np.where(valid, total, np.inf)
-    order = np.argsort(sort_key, axis=1, kind="stable").astype(np.int8)
+    order = np.argsort(np.where(valid, total, np.inf), axis=1, kind="stable").astype(np.int8)
     count = valid.sum(axis=1).astype(np.int8)
-    order = np.where(np.arange(SLOTS)[None, :] < count[:, None], order, np.int8(-1))
+    order[np.arange(SLOTS)[None, :] >= count[:, None]] = -1
     status = np.full(n, FrameStatus.OK, np.int8)
     status[count == 0] = FrameStatus.NO_CANDIDATE
     status[low_conf] = FrameStatus.LOW_CONFIDENCE
     status[bad] = FrameStatus.INVALID_INPUT
-    zero = lambda a: np.where(keep if a.ndim == 3 else valid, a, 0)  # noqa: E731
-    return BatchSolution(
-        status=status, valid=valid,
-        elbow_in_camera_m=zero(elbow_cam), wrist_in_camera_m=zero(wrist_cam),
-        elbow_in_torso_m=zero(elbow_torso), wrist_in_torso_m=zero(wrist_torso),
-        joint_angles_rad=zero(q), ik_branch=np.where(valid, branch, 0).astype(np.int8),
-        limit_distance_rad=zero(limit_dist), flags=np.where(valid, flags, np.uint32(0)),
-        elbow_miss_m=zero(elbow_miss), wrist_miss_m=zero(wrist_miss),
-        elbow_incidence=zero(elbow_inc), wrist_incidence=zero(wrist_inc),
-        cost=zero(cost), total_cost=zero(total), plausible=plausible, order=order, count=count,
-        errors=errors,
-    )
+
+    rows = slice(start, start + n)
+    keep = valid.astype(float)  # invalid slots hold zeros
+    for name, value in (("elbow_in_camera_m", elbow_cam), ("wrist_in_camera_m", wrist_cam),
+                        ("elbow_in_torso_m", elbow_torso), ("wrist_in_torso_m", wrist_torso),
+                        ("joint_angles_rad", q), ("limit_distance_rad", limit_dist),
+                        ("cost", (limit_cost, comfort_cost, geometry, 0.0))):
+        dest = getattr(out, name)[rows]
+        for i in range(dest.shape[-1]):
+            np.multiply(value[i] if isinstance(value, tuple) else value[..., i], keep, out=dest[..., i])
+    for name, value in (("elbow_miss_m", elbow_miss), ("wrist_miss_m", wrist_miss),
+                        ("elbow_incidence", elbow_inc), ("wrist_incidence", wrist_inc), ("total_cost", total)):
+        np.multiply(value, keep, out=getattr(out, name)[rows])
+    out.ik_branch[rows] = branch * valid
+    out.flags[rows] = flags
+    out.valid[rows] = valid
+    out.plausible[rows] = plausible
+    out.order[rows] = order
+    out.count[rows] = count
+    out.status[rows] = status
+    return errors
+
+
+def _normalise(v: tuple) -> tuple:
+    """Unit vector of a component triple (zero stays zero)."""
+    inv = 1.0 / np.maximum(np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]), 1e-300)
+    return v[0] * inv, v[1] * inv, v[2] * inv

@@ -34,6 +34,8 @@ class SolveOptions:
         straight_arm_tol_rad: elbow flexion below which θ3 is flagged unobservable [rad].
         min_confidence: keypoints below this confidence make the frame LOW_CONFIDENCE.
         weight_limit, weight_comfort, weight_geometry: weights of the cost parts.
+        covariance: also propagate ``pixel_sigma_px`` to each candidate's 3D covariance
+            (armpose.uncertainty; about 9× the solve time).
     """
 
     pixel_sigma_px: float = 1.0
@@ -45,10 +47,13 @@ class SolveOptions:
     weight_limit: float = 10.0
     weight_comfort: float = 1.0
     weight_geometry: float = 1.0
+    covariance: bool = False
 
     def validate(self, prefix: str = "options") -> None:
         """Raise :class:`InvalidInputError` for a negative or non-finite option."""
         for name, value in self.__dict__.items():
+            if isinstance(value, bool):
+                continue
             if not np.isfinite(value) or value < 0:
                 raise InvalidInputError(f"{prefix}.{name}", f"must be finite and >= 0, got {value!r}")
 
@@ -136,12 +141,17 @@ class BatchInput:
                 check(~np.isfinite(value), name, "must be finite")
                 check(~(value > 0), name, "segment length must be > 0")
             rot = self.rotation_camera_body
-            finite = np.isfinite(rot).all(axis=(1, 2))
-            check(~finite, "torso_rotation", "must be finite")
-            safe = np.where(finite[:, None, None], rot, np.eye(3))
+            # Usually every frame shares one rotation: check it once.
+            shared = rot.shape[0] > 0 and bool(np.all(rot == rot[:1]))
+            unique = rot[:1] if shared else rot
+            finite = np.isfinite(unique).all(axis=(1, 2))
+            safe = np.where(finite[:, None, None], unique, np.eye(3))
             ortho = np.abs(np.einsum("nji,njk->nik", safe, safe) - np.eye(3)).max(axis=(1, 2)) < 1e-6
-            check(~ortho, "torso_rotation", "must be a rotation matrix (RᵀR = I within 1e-6)")
-            check(np.linalg.det(safe) < 0, "torso_rotation", "must be a proper rotation (det = +1)")
+            proper = np.linalg.det(safe) > 0
+            expand = (lambda m: np.broadcast_to(m, rot.shape[:1])) if shared else (lambda m: m)  # noqa: E731
+            check(expand(~finite), "torso_rotation", "must be finite")
+            check(expand(~ortho), "torso_rotation", "must be a rotation matrix (RᵀR = I within 1e-6)")
+            check(expand(~proper), "torso_rotation", "must be a proper rotation (det = +1)")
             for name in ("elbow_confidence", "wrist_confidence"):
                 value = getattr(self, name)
                 check(~((value >= 0) & (value <= 1)), name, "must be in [0, 1]")

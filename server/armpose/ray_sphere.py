@@ -1,4 +1,4 @@
-"""Ray–sphere intersection, vectorised over frames (SPEC §4, paper eq. 5–9).
+"""Ray–sphere intersection, vectorised and component-wise (SPEC §4, paper eq. 5–9).
 
 A ray ``λ · d`` from the optical centre meets the sphere of centre ``C`` and radius ``r``
 where ``a λ² + b λ + c = 0`` with ``a = d·d``, ``b = −2 d·C``, ``c = C·C − r²``. It is
@@ -16,56 +16,55 @@ import numpy as np
 
 @dataclass
 class SphereHits:
-    """Both roots of each ray, with their special cases. Arrays of shape (N,) or (N, 2).
+    """Both roots of each ray with their special cases; arrays share the inputs' shape.
 
     Attributes:
-        lam: (N, 2) ray parameters of the near and far root (``λ_near ≤ λ_far``).
-        valid: (N, 2) root exists, is in front of the camera and is not a duplicate.
-        double: (N,) the two roots coincide (within ``double_tol_m``): only root 0 is valid.
-        missed: (N,) the ray misses the sphere: root 0 is the closest point, root 1 invalid.
-        miss_m: (N,) how far the ray passes outside the sphere [m] (0 when it meets it).
-        incidence: (N,) |cos| of the angle between the ray and the sphere normal at the
-            root (1 = head-on, 0 = tangent); equal for both roots.
-        behind: (N, 2) root rejected because it is at or behind the camera (λ ≤ 0).
+        near, far: ray parameters λ of the two roots (``near ≤ far``).
+        near_valid, far_valid: root exists, is in front of the camera (λ > 0) and, for
+            ``far``, is not a duplicate of ``near``.
+        double: the two roots coincide (half-chord < ``double_tol_m``): only ``near``.
+        missed: the ray misses the sphere: ``near`` is the ray's closest point.
+        miss_m: how far the ray passes outside the sphere [m] (0 when it meets it).
+        incidence: |cos| of the angle between the ray and the sphere normal at the
+            roots (1 = head-on, 0 = tangent).
     """
 
-    lam: np.ndarray
-    valid: np.ndarray
+    near: np.ndarray
+    far: np.ndarray
+    near_valid: np.ndarray
+    far_valid: np.ndarray
     double: np.ndarray
     missed: np.ndarray
     miss_m: np.ndarray
     incidence: np.ndarray
-    behind: np.ndarray
 
 
-def intersect(rays: np.ndarray, centres: np.ndarray, radii: np.ndarray, double_tol_m: float = 1e-7) -> SphereHits:
-    """Intersect rays (N, 3) through the origin with spheres (N, 3), radii (N,) [m].
+def intersect(ray: tuple, centre: tuple, radius, double_tol_m: float = 1e-7) -> SphereHits:
+    """Intersect rays through the origin with spheres, component-wise.
 
-    ``double_tol_m`` is the half-chord below which the two roots are one (tangent ray);
-    a ray that misses by less than it is also treated as tangent, not as a miss.
+    Args:
+        ray: (dx, dy, dz) arrays (any broadcastable shapes), camera frame.
+        centre: (cx, cy, cz) sphere centres [m].
+        radius: sphere radii [m].
+        double_tol_m: half-chord below which the two roots are one (tangent ray); a ray
+            that misses by less than it is also taken as tangent, not as a miss [m].
     """
-    a = np.einsum("ij,ij->i", rays, rays)
-    lam_mid = np.einsum("ij,ij->i", rays, centres) / a
-    offset = centres - lam_mid[:, None] * rays
-    p2 = np.einsum("ij,ij->i", offset, offset)
-    r2 = radii * radii
-    half_chord2 = r2 - p2
-    tol2 = double_tol_m * double_tol_m
+    dx, dy, dz = ray
+    cx, cy, cz = centre
+    a = dx * dx + dy * dy + dz * dz
+    lam_mid = (dx * cx + dy * cy + dz * cz) / a
+    ox, oy, oz = cx - lam_mid * dx, cy - lam_mid * dy, cz - lam_mid * dz
+    p2 = ox * ox + oy * oy + oz * oz
+    half_chord2 = radius * radius - p2
     p = np.sqrt(p2)
-    missed = (half_chord2 < 0.0) & (p - radii > double_tol_m)
-    double = (half_chord2 < tol2) & ~missed
-    half_chord = np.sqrt(np.maximum(half_chord2, 0.0))
-    step = np.where(double | missed, 0.0, half_chord / np.sqrt(a))
-    lam = np.stack([lam_mid - step, lam_mid + step], axis=1)
-    behind = lam <= 0.0
-    valid = ~behind
-    valid[:, 1] &= ~(double | missed)
+    outside = p - radius
+    missed = (half_chord2 < 0.0) & (outside > double_tol_m)
+    single = half_chord2 < double_tol_m * double_tol_m  # double root or miss
+    double = single & ~missed
+    half_chord = np.sqrt(np.maximum(half_chord2, 0.0)) * ~single
+    step = half_chord / np.sqrt(a)
+    near, far = lam_mid - step, lam_mid + step
     return SphereHits(
-        lam=lam,
-        valid=valid,
-        double=double,
-        missed=missed,
-        miss_m=np.where(missed, p - radii, 0.0),
-        incidence=np.where(double | missed, 0.0, half_chord / radii),
-        behind=behind,
+        near=near, far=far, near_valid=near > 0.0, far_valid=(far > 0.0) & ~single,
+        double=double, missed=missed, miss_m=outside * missed, incidence=half_chord / radius,
     )

@@ -79,12 +79,15 @@ def solve_frame(kinematics: ArmModel, inp: BatchInput, index: int, options: Solv
             u /= np.linalg.norm(u)
             f = base_from_cam @ (wrist - elbow)
             f /= max(np.linalg.norm(f), 1e-300)
-            values, straight, singular, flexion = _joint_values_pinocchio(arm, base_joint3, u, f, options)
-            inv = InverseResult(values=values[None], straight=np.array([straight]),
-                                shoulder_singular=np.array([singular]), elbow_flexion_rad=np.array([flexion]))
+            values, straight, singular, flexion, sin_polar, sin_flexion = _joint_values_pinocchio(
+                arm, base_joint3, u, f, options)
+            one = lambda x: np.array([x], dtype=float)  # noqa: E731
+            inv = InverseResult(first=tuple(one(v) for v in values[:, 0]), flipped=tuple(one(v) for v in values[:, 1]),
+                                sin_polar=one(sin_polar), sin_flexion=one(sin_flexion), elbow_flexion_rad=one(flexion),
+                                straight=np.array([straight]), shoulder_singular=np.array([singular]))
             s1 = options.pixel_sigma_px * metres_per_px / l1
             s2 = options.pixel_sigma_px * metres_per_px / l2
-            margins = angular_margins(np.array([s1]), np.array([s2]), inv, options.limit_margin_sigmas)
+            margins = angular_margins(s1, s2, inv, options.limit_margin_sigmas)
             branch, q, dist, limit, comfort, within = choose_branches(
                 inv, arm.lower, arm.upper, spec.comfort_q_rad, margins, options.weight_limit, options.weight_comfort)
             q = q[0]
@@ -130,7 +133,8 @@ def _joint_values_pinocchio(arm, joint3: int, u: np.ndarray, f: np.ndarray, opti
     arm.forward(probe)
     base_R_joint3 = (arm.data.oMf[arm.base_id].inverse() * arm.data.oMi[joint3]).rotation
     f3 = base_R_joint3.T @ f
-    theta4 = math.atan2(math.hypot(f3[0], f3[1]), f3[2])
+    sin4 = math.hypot(f3[0], f3[1])
+    theta4 = math.atan2(sin4, f3[2])
     theta3 = 0.5 * (lower[2] + upper[2]) + offset[2] if theta4 < 1e-9 else math.atan2(-f3[1], -f3[0])
     first = np.array([theta1, theta2, theta3, theta4]) - offset
     flipped = np.array([theta1 + math.pi, -theta2, theta3 + math.pi, -theta4]) - offset
@@ -140,4 +144,4 @@ def _joint_values_pinocchio(arm, joint3: int, u: np.ndarray, f: np.ndarray, opti
         e, w = arm.elbow_wrist_in_torso(q)
         e0, w0 = arm.elbow_wrist_in_torso(values[:, 0])
         assert np.allclose(e, e0, atol=1e-9) and np.allclose(w, w0, atol=1e-9), "IK branches disagree"
-    return values, theta4 < options.straight_arm_tol_rad, singular, theta4
+    return values, theta4 < options.straight_arm_tol_rad, singular, theta4, s2, sin4

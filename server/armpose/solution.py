@@ -113,19 +113,20 @@ class BatchSolution:
         return int(self.status.shape[0])
 
     @classmethod
-    def empty_like(cls, part: "BatchSolution", n: int) -> "BatchSolution":
-        """Uninitialised arrays for ``n`` frames with the dtypes and trailing shapes of ``part``."""
-        arrays = {name: None if getattr(part, name) is None else
-                  np.empty((n,) + getattr(part, name).shape[1:], getattr(part, name).dtype)
-                  for name in cls.__dataclass_fields__ if name != "errors"}
-        return cls(errors=[], **arrays)
-
-    def copy_into(self, out: "BatchSolution", start: int, stop: int) -> None:
-        """Write this chunk's arrays into frames ``start:stop`` of ``out`` (errors excluded)."""
-        for name in self.__dataclass_fields__:
-            value = getattr(self, name)
-            if name != "errors" and value is not None:
-                getattr(out, name)[start:stop] = value
+    def allocate(cls, n: int) -> "BatchSolution":
+        """Uninitialised arrays for ``n`` frames (the solver fills every one)."""
+        e = np.empty
+        return cls(
+            status=e(n, np.int8), valid=e((n, SLOTS), bool),
+            elbow_in_camera_m=e((n, SLOTS, 3)), wrist_in_camera_m=e((n, SLOTS, 3)),
+            elbow_in_torso_m=e((n, SLOTS, 3)), wrist_in_torso_m=e((n, SLOTS, 3)),
+            joint_angles_rad=e((n, SLOTS, 4)), ik_branch=e((n, SLOTS), np.int8),
+            limit_distance_rad=e((n, SLOTS, 4)), flags=e((n, SLOTS), np.uint32),
+            elbow_miss_m=e((n, SLOTS)), wrist_miss_m=e((n, SLOTS)),
+            elbow_incidence=e((n, SLOTS)), wrist_incidence=e((n, SLOTS)),
+            cost=e((n, SLOTS, 4)), total_cost=e((n, SLOTS)), plausible=e((n, SLOTS), bool),
+            order=e((n, SLOTS), np.int8), count=e(n, np.int8),
+        )
 
     def candidate(self, frame: int, slot: int) -> Candidate:
         """The candidate in ``slot`` of ``frame`` as a dataclass."""
