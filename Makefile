@@ -31,7 +31,7 @@ bench: $(STAMP)
 
 ## Regenerate docs/RESULTS.md (robustness study, comparison with the iterative baseline).
 results: $(STAMP)
-	$(BIN)/armpose eval all --out docs/results
+	$(BIN)/armpose eval all --out docs/results --page docs/RESULTS.md
 
 ## Regenerate generated files.
 proto: $(STAMP)

@@ -5,7 +5,7 @@
 #   sudo .ci/install-native-deps.sh      # (as root: no sudo needed)
 #
 # - Debian packages: protobuf 3.21 + gRPC 1.51 C++ libs, protoc, grpc_cpp_plugin,
-#   cmake, g++, make, pkg-config, GoogleTest.  apt is skipped when all are installed.
+#   cmake, g++, make, pkg-config, GoogleTest, nlohmann-json.  apt is skipped when all are installed.
 # - Go protoc plugins, pinned, into "$(go env GOPATH)/bin".
 #   Go itself (>= 1.26, required by google.golang.org/grpc v1.85) must already be
 #   installed: Debian 12's golang-go (1.19) is too old and is NOT installed here.
@@ -19,6 +19,7 @@ APT_PACKAGES=(
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   cmake g++ make pkg-config
   libgtest-dev      # GoogleTest headers + static libs + CMake config (pulls googletest)
+  nlohmann-json3-dev  # header-only JSON parser: the C++ example and tests read tests/vectors/*.json
   ca-certificates   # HTTPS to the Go module proxy
 )
 

@@ -94,7 +94,10 @@ def test_vectorised_equals_per_frame_pinocchio(scene, seed, sigma):
             for name in ("elbow_in_camera_m", "wrist_in_camera_m", "elbow_in_torso_m", "wrist_in_torso_m",
                          "joint_angles_rad", "limit_distance_rad"):
                 assert_close(getattr(a, name), getattr(b, name), 1e-9, f"frame {i} slot {a.slot} {name}")
-            assert_close([a.cost[k] for k in a.cost], [b.cost[k] for k in b.cost], 1e-9, "cost")
+            # Costs are dimensionless; a miss divided by a 1e-7 m tolerance (σ = 0) amplifies
+            # round-off, so they agree relatively.
+            scale = max(1.0, abs(b.cost["total"]))
+            assert_close([a.cost[k] for k in a.cost], [b.cost[k] for k in b.cost], 1e-9 * scale, "cost")
             assert (a.flags, a.plausible, a.ik_branch) == (b.flags, b.plausible, b.ik_branch)
 
 

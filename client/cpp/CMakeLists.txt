@@ -155,13 +155,16 @@ set_target_properties(armpose_proto PROPERTIES CXX_CLANG_TIDY "" CXX_CPPCHECK ""
 # ---------------------------------------------------------------------------
 # Client library: include/armpose/*.h (public API), src/*.cpp
 # ---------------------------------------------------------------------------
+# nlohmann-json (Debian: nlohmann-json3-dev, header only) reads requests written in the
+# JSON schema of `armpose solve` / tests/vectors (include/armpose/json_request.h).
+find_package(nlohmann_json 3.2 REQUIRED)
 file(GLOB ARMPOSE_CLIENT_SRCS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
 if(ARMPOSE_CLIENT_SRCS)
   add_library(armpose_client ${ARMPOSE_CLIENT_SRCS})
   target_include_directories(armpose_client
     PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
     PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
-  target_link_libraries(armpose_client PUBLIC armpose_proto)
+  target_link_libraries(armpose_client PUBLIC armpose_proto nlohmann_json::nlohmann_json)
 else()
   # No sources yet: header-only placeholder so dependants can link it already.
   add_library(armpose_client INTERFACE)
@@ -169,6 +172,12 @@ else()
   target_link_libraries(armpose_client INTERFACE armpose_proto)
 endif()
 add_library(armpose::client ALIAS armpose_client)
+
+# ---------------------------------------------------------------------------
+# Example: armpose_example [--server host:port] request.json
+# ---------------------------------------------------------------------------
+add_executable(armpose_example "${CMAKE_CURRENT_SOURCE_DIR}/examples/armpose_example.cpp")
+target_link_libraries(armpose_example PRIVATE armpose_client)
 
 # ---------------------------------------------------------------------------
 # Tests: every tests/*.cpp is linked into one GoogleTest executable.
@@ -184,6 +193,11 @@ if(ARMPOSE_BUILD_TESTS)
     add_executable(armpose_client_tests ${ARMPOSE_TEST_SRCS})
     target_include_directories(armpose_client_tests PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/tests/support")
     target_link_libraries(armpose_client_tests PRIVATE armpose_client GTest::gtest_main Threads::Threads)
+    # The shared test vectors (tools/gen_vectors.py); override with env ARMPOSE_VECTORS_DIR.
+    set(ARMPOSE_VECTORS_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../../tests/vectors" CACHE PATH
+        "Folder of the shared JSON test vectors")
+    get_filename_component(_armpose_vectors_abs "${ARMPOSE_VECTORS_DIR}" ABSOLUTE)
+    target_compile_definitions(armpose_client_tests PRIVATE "ARMPOSE_VECTORS_DIR=\"${_armpose_vectors_abs}\"")
     set(_armpose_test_props "")
     if(ARMPOSE_SERVER)
       set(_armpose_test_props PROPERTIES ENVIRONMENT "ARMPOSE_SERVER=${ARMPOSE_SERVER}")

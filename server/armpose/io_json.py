@@ -46,8 +46,7 @@ def parse_request(doc: Any) -> SolveRequest:
         raise InvalidInputError("frames", "must be a non-empty list")
     name = "frame" if "frame" in obj else "frames"
     frames = [_frame(f, f"{name}[{i}]" if name == "frames" else "frame") for i, f in enumerate(raw_frames)]
-    options = SolveOptions(**{k: _number(v, f"options.{k}") for k, v in _object(obj.get("options", {}), "options").items()
-                              if _known_option(k)})
+    options = SolveOptions(**{k: _option(k, v) for k, v in _object(obj.get("options", {}), "options").items()})
     options.validate()
     side = obj.get("side", "right")
     if side not in ("right", "left"):
@@ -118,10 +117,16 @@ def _shoulder(value: Any, path: str) -> Shoulder:
     return Shoulder("depth", pixel_px=pixel, depth_m=depth)
 
 
-def _known_option(key: str) -> bool:
-    if key not in SolveOptions.__dataclass_fields__:
-        raise InvalidInputError(f"options.{key}", f"unknown option (known: {', '.join(SolveOptions.__dataclass_fields__)})")
-    return True
+def _option(key: str, value: Any):
+    """One solver option, typed as SolveOptions declares it (bool or number)."""
+    fields = SolveOptions.__dataclass_fields__
+    if key not in fields:
+        raise InvalidInputError(f"options.{key}", f"unknown option (known: {', '.join(fields)})")
+    if isinstance(fields[key].default, bool):
+        if not isinstance(value, bool):
+            raise InvalidInputError(f"options.{key}", f"must be true or false, got {json.dumps(value)}")
+        return value
+    return _number(value, f"options.{key}")
 
 
 def _object(value: Any, path: str) -> dict:

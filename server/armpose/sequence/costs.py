@@ -4,10 +4,23 @@ Every cost is dimensionless. For a path through the candidates ``s_0, s_1, …``
 
 - unary: ``w_limit · limit + w_comfort · comfort + w_geometry · geometry`` (the solver's
   cost parts, armpose.ranking);
-- velocity, per consecutive pair (i, j): ``w_velocity · Σ_k (ω_k Δq_k / (Δt · v̄_k))²``
-  plus ``w_over · Σ_k max(0, |ω_k q̇_k| / v̄_k − 1)²`` beyond the limit;
+- velocity, per consecutive pair (i, j), per joint, with ``q̇ = ω Δq / Δt``:
+  ``q̇² / (v̄² / w_velocity + σ_q̇²)`` plus ``w_over · max(0, (|q̇| − 3 σ_q̇) / v̄ − 1)²``
+  beyond the limit;
 - acceleration, per triple (i, j, k): the same with ``q̈ = 2 (q̇_jk − q̇_ij) / (Δt_ij + Δt_jk)``
-  against ā (second order).
+  against ā and ``w_acceleration`` (second order).
+
+``σ_q̇``, ``σ_q̈`` are the standard deviations that keypoint noise alone gives the finite
+differences: each candidate's joint noise ``σ_q = √tr Σ_elbow / l1 + √tr Σ_wrist / l2``
+[rad] comes from its propagated covariance (:mod:`armpose.uncertainty`) when the solve
+was asked for it (``SolveOptions(covariance=True)``), else it is 0 and the terms are
+plain ratios to the limits. Without it, noise near ray tangency (where depth is poorly
+determined) reads as fast motion and misleads the decoder.
+
+With the default weights the quadratic parts are weak (``w = 0.01``): smoothness is
+mostly carried by the survivor Kalman filters (:mod:`armpose.sequence.kalman`), whose
+process noise is a fraction of the same acceleration limits, and the limit terms act as
+a hinge against physically impossible jumps (a branch switch away from a crossing).
 
 ``Δq`` is the wrapped difference between the nearest IK-branch representations
 (:mod:`armpose.sequence.joint_space`), ``ω`` the observability weights (θ1 counts as
@@ -33,14 +46,30 @@ class DecoderWeights:
 
     The defaults were tuned on seeds 1000–1039 of ``benchmarks/disambiguation.py``
     (``--seed 1000 --sequences 40``), never on the reported seeds 0–99.
+
+    Attributes:
+        limit, comfort, geometry: weights of the solver's cost parts (unary).
+        velocity, acceleration: inverse prior variance, in units of the squared limit.
+        over_limit: weight of the hinge beyond the velocity/acceleration limit.
+        missing_sigma_rad: joint noise assumed where a covariance is NaN (double root) [rad].
+        kalman: weight of the survivor Kalman filters' negative log-likelihood
+            (:mod:`armpose.sequence.kalman`; 0 = plain second-order Viterbi).
+        process_accel_fraction: the filters' acceleration std as a fraction of each
+            joint's acceleration limit (white noise over a 1/30 s correlation time).
+        min_sigma_rad: floor of the joint measurement noise [rad].
     """
 
-    limit: float = 10.0
-    comfort: float = 1.0
+    limit: float = 100.0
+    comfort: float = 0.0
+    comfort_squared: float = 20.0
     geometry: float = 0.0
-    velocity: float = 20.0
-    acceleration: float = 20.0
+    velocity: float = 0.01
+    acceleration: float = 0.01
     over_limit: float = 100.0
+    missing_sigma_rad: float = 0.2
+    kalman: float = 1.0
+    process_accel_fraction: float = 0.03
+    min_sigma_rad: float = 0.01
 
 
 @dataclass
@@ -55,6 +84,7 @@ class FrameCandidates:
         unary: (4,) unary cost per slot (inf where invalid).
         elbow, wrist: (4, 3) points in the camera frame [m] (for the greedy baseline).
         flags: (4,) candidate flags.
+        sigma_q: (4,) joint-angle noise per slot from the covariances [rad] (0 without).
     """
 
     index: int
@@ -65,22 +95,38 @@ class FrameCandidates:
     elbow: np.ndarray
     wrist: np.ndarray
     flags: np.ndarray
+    sigma_q: np.ndarray
 
 
 def frames_with_candidates(solution: BatchSolution, timestamps_s: np.ndarray, weights: DecoderWeights,
                            first_index: int = 0) -> list[FrameCandidates]:
     """The frames that have at least one valid slot, with their unary costs."""
-    unary = (weights.limit * solution.cost[..., 0] + weights.comfort * solution.cost[..., 1]
-             + weights.geometry * solution.cost[..., 2])
+    comfort = solution.cost[..., 1]
+    unary = (weights.limit * solution.cost[..., 0] + weights.comfort * comfort
+             + weights.comfort_squared * comfort**2 + weights.geometry * solution.cost[..., 2])
     unary = np.where(solution.valid, unary, np.inf)
+    sigma_q = joint_noise(solution, weights.missing_sigma_rad)
     out = []
     for i in np.flatnonzero(solution.valid.any(axis=1)):
         out.append(FrameCandidates(
             index=first_index + int(i), t_s=float(timestamps_s[i]), valid=solution.valid[i].copy(),
             q=solution.joint_angles_rad[i].copy(), unary=unary[i].copy(),
             elbow=solution.elbow_in_camera_m[i].copy(), wrist=solution.wrist_in_camera_m[i].copy(),
-            flags=solution.flags[i].copy()))
+            flags=solution.flags[i].copy(), sigma_q=sigma_q[i]))
     return out
+
+
+def joint_noise(solution: BatchSolution, missing_sigma_rad: float = 0.2) -> np.ndarray:
+    """(N, 4) joint-angle noise per candidate, ``√tr Σ_e / l1 + √tr Σ_w / l2`` [rad] (0 without
+    covariances, ``missing_sigma_rad`` where they are NaN)."""
+    if solution.elbow_covariance_m2 is None or solution.wrist_covariance_m2 is None:
+        return np.zeros(solution.valid.shape)
+    l1 = np.maximum(np.linalg.norm(solution.elbow_in_torso_m, axis=-1), 1e-6)
+    l2 = np.maximum(np.linalg.norm(solution.wrist_in_torso_m - solution.elbow_in_torso_m, axis=-1), 1e-6)
+    tr_e = np.trace(solution.elbow_covariance_m2, axis1=-2, axis2=-1)
+    tr_w = np.trace(solution.wrist_covariance_m2, axis1=-2, axis2=-1)
+    s = np.sqrt(np.maximum(tr_e, 0)) / l1 + np.sqrt(np.maximum(tr_w, 0)) / l2
+    return np.where(np.isfinite(s), s, missing_sigma_rad)
 
 
 class MotionCost:
@@ -91,6 +137,11 @@ class MotionCost:
         self.v_max = spec.velocity_limit_rad_s
         self.a_max = spec.acceleration_limit_rad_s2
         self.w = weights
+
+    def _cost(self, value: np.ndarray, noise_var: np.ndarray, limit: np.ndarray, weight: float) -> np.ndarray:
+        prior_var = limit**2 / max(weight, 1e-12)
+        over = np.maximum((np.abs(value) - 3.0 * np.sqrt(noise_var)) / limit - 1.0, 0.0)
+        return (value**2 / (prior_var + noise_var)).sum(-1) + self.w.over_limit * (over**2).sum(-1)
 
     def step(self, a: FrameCandidates, b: FrameCandidates) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Velocities between every slot of a and of b.
@@ -103,21 +154,23 @@ class MotionCost:
         weight = np.minimum(observability(a.q, self.offset)[:, None, :], observability(b.q, self.offset)[None, :, :])
         diff, branch = aligned_difference(b.q[None, :, :], a.q[:, None, :], self.offset, weight)
         vel = weight * diff / dt
-        ratio = np.abs(vel) / self.v_max
-        cost = (self.w.velocity * (ratio**2).sum(-1)
-                + self.w.over_limit * (np.maximum(ratio - 1.0, 0.0) ** 2).sum(-1))
-        return cost, vel, branch
+        noise = ((a.sigma_q[:, None] ** 2 + b.sigma_q[None, :] ** 2) / dt**2)[..., None]
+        return self._cost(vel, noise, self.v_max, self.w.velocity), vel, branch
 
-    def acceleration(self, prev: tuple, cur: tuple, dt_prev: float, dt_cur: float) -> np.ndarray:
+    def acceleration(self, frames: tuple[FrameCandidates, FrameCandidates, FrameCandidates],
+                     prev: tuple, cur: tuple) -> np.ndarray:
         """Cost (4, 4, 4) [slot i, slot j, slot k] of the acceleration at the middle frame.
 
         ``prev``/``cur`` are :meth:`step` results for (i, j) and (j, k).
         """
+        fi, fj, fk = frames
+        h1, h2 = max(fj.t_s - fi.t_s, 1e-6), max(fk.t_s - fj.t_s, 1e-6)
         _, v_ij, e_ij = prev
         _, v_jk, _ = cur
         signs = BRANCH_SIGNS[e_ij]                                    # (4 i, 4 j, 4)
         v_jk_in_i = signs[:, :, None, :] * v_jk[None, :, :, :]       # (i, j, k, 4)
-        acc = 2.0 * (v_jk_in_i - v_ij[:, :, None, :]) / max(dt_prev + dt_cur, 1e-6)
-        ratio = np.abs(acc) / self.a_max
-        return (self.w.acceleration * (ratio**2).sum(-1)
-                + self.w.over_limit * (np.maximum(ratio - 1.0, 0.0) ** 2).sum(-1))
+        acc = 2.0 * (v_jk_in_i - v_ij[:, :, None, :]) / (h1 + h2)
+        ci, ck = 2.0 / ((h1 + h2) * h1), 2.0 / ((h1 + h2) * h2)
+        noise = ((ci * fi.sigma_q[:, None, None]) ** 2 + ((ci + ck) * fj.sigma_q[None, :, None]) ** 2
+                 + (ck * fk.sigma_q[None, None, :]) ** 2)[..., None]
+        return self._cost(acc, noise, self.a_max, self.w.acceleration)

@@ -13,6 +13,7 @@ from armpose.batch import solve_batch
 from armpose.inputs import SolveOptions
 from armpose.model.spec import ArmModelSpec
 from armpose.solution import BatchSolution
+from armpose.uncertainty import propagate
 from armpose.synthetic import Scene, add_noise, gesture_sequence, random_scene
 
 
@@ -41,13 +42,18 @@ class SyntheticSequence:
 
 
 def solve_sequence(spec: ArmModelSpec, scene: Scene, timestamps_s: np.ndarray, q: np.ndarray, sigma_px: float,
-                   rng: np.random.Generator, options: SolveOptions | None = None) -> SyntheticSequence:
-    """Project a joint trajectory, add Gaussian pixel noise σ [px], solve, label the truth."""
+                   rng: np.random.Generator, options: SolveOptions | None = None,
+                   covariance: bool = True) -> SyntheticSequence:
+    """Project a joint trajectory, add Gaussian pixel noise σ [px], solve (telling the solver
+    ``pixel_sigma_px = σ``, with covariances unless ``covariance`` is False), label the truth."""
     elbow, wrist = scene.points_in_camera(spec, q)
     elbow_px = add_noise(rng, scene.camera.project(elbow), sigma_px)
     wrist_px = add_noise(rng, scene.camera.project(wrist), sigma_px)
-    opts = options or SolveOptions(pixel_sigma_px=max(sigma_px, 0.5))
-    sol = solve_batch(spec, scene.batch_input(elbow_px, wrist_px), opts)
+    opts = options or SolveOptions(pixel_sigma_px=sigma_px)
+    inp = scene.batch_input(elbow_px, wrist_px)
+    sol = solve_batch(spec, inp, opts)
+    if covariance:
+        sol.elbow_covariance_m2, sol.wrist_covariance_m2 = propagate(spec, inp, opts, sol)
     err = 0.5 * (np.linalg.norm(sol.elbow_in_camera_m - elbow[:, None], axis=-1)
                  + np.linalg.norm(sol.wrist_in_camera_m - wrist[:, None], axis=-1))
     masked = np.where(sol.valid, err, np.inf)
@@ -56,12 +62,12 @@ def solve_sequence(spec: ArmModelSpec, scene: Scene, timestamps_s: np.ndarray, q
 
 
 def gesture_recording(spec: ArmModelSpec, seed: int, n_frames: int = 100, fps: float = 30.0, sigma_px: float = 0.0,
-                      jitter_timestamps: bool = False) -> SyntheticSequence:
+                      jitter_timestamps: bool = False, covariance: bool = True) -> SyntheticSequence:
     """A seeded gesture sequence (synthetic.gesture_sequence) in a random scene."""
     rng = np.random.default_rng(seed)
     scene = random_scene(rng)
     t, q = gesture_sequence(rng, spec, n_frames, fps, jitter_timestamps=jitter_timestamps)
-    return solve_sequence(spec, scene, t, q, sigma_px, rng)
+    return solve_sequence(spec, scene, t, q, sigma_px, rng, covariance=covariance)
 
 
 def score(seq: SyntheticSequence, slots: np.ndarray, recall_tol_m: float = 0.05) -> dict[str, float]:

@@ -5,15 +5,20 @@ at t), 16 states, so the acceleration cost of a triple is exact. Frames without 
 candidate are skipped (bridged): the motion terms use the real time between the frames
 that have one, so non-uniform timestamps and gaps need nothing special.
 
-``D_t[a, b] = U_t[b] + V_t[a, b] + min_c (D_{t−1}[c, a] + A_t[c, a, b])``; at the first
-frame ``D_0[b, b] = U_0[b]`` (the previous slot is the slot itself, no motion), at the
-second the acceleration term is 0.
+``D_t[a, b] = U_t[b] + V_t[a, b] + min_c (D_{t−1}[c, a] + A_t[c, a, b] + K_t[c, a, b])``
+with U the unary, V the velocity and A the acceleration costs (:mod:`armpose.sequence.costs`)
+and K the survivor Kalman cost of candidate b under the filter carried by state (c, a)
+(:mod:`armpose.sequence.kalman`; per-survivor processing, so the minimisation is exact for
+U, V, A and greedy only in which filter a state keeps). At the first frame
+``D_0[b, b] = U_0[b]`` (the previous slot is the slot itself, no motion), at the second the
+acceleration term is 0.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from armpose.sequence import kalman
 from armpose.sequence.costs import FrameCandidates, MotionCost
 
 INF = np.inf
@@ -32,6 +37,11 @@ class Lattice:
         self.back: list[np.ndarray] = []      # per frame (4, 4) argmin c, -1 at frames 0/1
         self.cost: np.ndarray | None = None   # D_t (4, 4)
         self._prev_step: tuple | None = None
+        self.tracks: kalman.Tracks | None = None  # survivor filters, leading shape (16,) = (a, b)
+        w = motion.w
+        self._use_kalman = w.kalman > 0
+        self._psd = (w.process_accel_fraction * motion.a_max) ** 2 / 30.0
+        self._speed = motion.v_max / 3.0
 
     def __len__(self) -> int:
         return len(self.frames)
@@ -39,28 +49,43 @@ class Lattice:
     def add(self, frame: FrameCandidates) -> None:
         """Extend the forward pass by one frame that has candidates."""
         u = frame.unary
+        w = self.motion.w
+        r = kalman.measurement_variance(frame.q, frame.sigma_q, self.motion.offset, w.min_sigma_rad)  # (4, 4)
         if not self.frames:
             d = np.full((4, 4), INF)
             d[np.arange(4), np.arange(4)] = u
             self.back.append(np.full((4, 4), -1, np.int8))
+            if self._use_kalman:
+                q16 = np.broadcast_to(frame.q[None], (4, 4, 4)).reshape(16, 4)
+                r16 = np.broadcast_to(r[None], (4, 4, 4)).reshape(16, 4)
+                self.tracks = kalman.start(q16, r16, self._speed)
         else:
             prev = self.frames[-1]
             step = self.motion.step(prev, frame)
             v_cost = np.where(np.isfinite(prev.unary)[:, None] & np.isfinite(u)[None, :], step[0], INF)
+            if self._use_kalman:
+                pred = kalman.predict(self.tracks, frame.t_s - prev.t_s, self._psd)
+                k_cost, updated = kalman.update(pred, frame.q, r, self.motion.offset)   # (16, 4)
+                k_cost = w.kalman * k_cost.reshape(4, 4, 4)                             # (c, a, b)
+            else:
+                k_cost = np.zeros((4, 4, 4))
             if len(self.frames) == 1:
-                total = np.diagonal(self.cost)[:, None] + v_cost + u[None, :]
-                back = np.full((4, 4), -1, np.int8)
-                back[:] = np.arange(4)[:, None]   # c = a: the first state is (a, a)
+                through = np.full((4, 4, 4), INF)
+                through[np.arange(4), np.arange(4)] = np.diagonal(self.cost)[:, None]  # state (a, a)
             else:
                 before = self.frames[-2]
-                acc = self.motion.acceleration(self._prev_step, step, prev.t_s - before.t_s, frame.t_s - prev.t_s)
-                with np.errstate(invalid="ignore"):
-                    through = self.cost[:, :, None] + acc           # (c, a, b)
-                through = np.where(np.isnan(through), INF, through)
-                back = np.argmin(through, axis=0).astype(np.int8)   # (a, b)
-                total = np.take_along_axis(through, back[None].astype(np.intp), 0)[0] + v_cost + u[None, :]
-            d = total
-            self.back.append(back)
+                through = self.cost[:, :, None] + self.motion.acceleration((before, prev, frame), self._prev_step, step)
+            with np.errstate(invalid="ignore"):
+                through = through + k_cost
+            through = np.where(np.isnan(through), INF, through)
+            back = np.argmin(through, axis=0)                          # (a, b)
+            d = np.take_along_axis(through, back[None], 0)[0] + v_cost + u[None, :]
+            if self._use_kalman:
+                idx = (back * 16 + np.arange(4)[:, None] * 4 + np.arange(4)[None, :]).reshape(-1)
+                mean = updated.mean.reshape(64, 4, 2)[idx]
+                cov = updated.cov.reshape(64, 4, 2, 2)[idx]
+                self.tracks = kalman.Tracks(mean, cov)
+            self.back.append(back.astype(np.int8))
             self._prev_step = step
         self.frames.append(frame)
         self.cost = d

@@ -1,0 +1,145 @@
+#!/usr/bin/env bash
+# Build the C++ and Go clients and run their tests against a live ArmPose server.
+#
+#   .ci/test-clients.sh            # from anywhere; exits non-zero on any failure
+#
+# Steps: native deps (.ci/install-native-deps.sh), shared vectors up to date
+# (tools/gen_vectors.py --check), `armpose serve --host 127.0.0.1 --port 0` (port read
+# from its log), wait for grpc.health.v1 SERVING, C++ configure/build/ctest, Go
+# gen/vet/test, both example programs once, server stopped (SIGTERM) on exit.
+#
+# Environment:
+#   PYTHON                     python with armpose installed (default <repo>/.venv/bin/python)
+#   ARMPOSE_CPP_BUILD_DIR      CMake build tree (default <repo>/build/cpp)
+#   ARMPOSE_SKIP_NATIVE_DEPS=1 skip .ci/install-native-deps.sh
+#   ARMPOSE_SERVER=host:port   use this running server instead of starting one
+set -uo pipefail
+
+REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$REPO"
+PY="${PYTHON:-$REPO/.venv/bin/python}"
+BUILD_DIR="${ARMPOSE_CPP_BUILD_DIR:-$REPO/build/cpp}"
+LOG_DIR="$REPO/build/test-clients"
+mkdir -p "$LOG_DIR"
+if ! command -v go >/dev/null && [ -x /usr/local/go/bin/go ]; then export PATH="/usr/local/go/bin:$PATH"; fi
+
+failures=()
+SERVER_PID=""
+
+log() { echo "[test-clients] $*"; }
+
+# step NAME CMD...: runs CMD, prints its duration, records a failure without stopping.
+step() {
+  local name="$1"; shift
+  local t0=$SECONDS
+  log "── $name"
+  if "$@"; then
+    log "   $name: ok ($((SECONDS - t0)) s)"
+  else
+    local rc=$?
+    log "   $name: FAILED (exit $rc, $((SECONDS - t0)) s)"
+    failures+=("$name")
+    return $rc
+  fi
+}
+
+cleanup() {
+  if [ -n "$SERVER_PID" ] && kill -0 "$SERVER_PID" 2>/dev/null; then
+    log "stopping server (pid $SERVER_PID)"
+    kill -TERM "$SERVER_PID" 2>/dev/null
+    for _ in $(seq 1 100); do kill -0 "$SERVER_PID" 2>/dev/null || break; sleep 0.1; done
+    kill -KILL "$SERVER_PID" 2>/dev/null || true
+    wait "$SERVER_PID" 2>/dev/null || true
+  fi
+}
+trap cleanup EXIT
+
+start_server() {
+  : >"$LOG_DIR/server.log"
+  "$PY" -m armpose.cli serve --host 127.0.0.1 --port 0 >>"$LOG_DIR/server.log" 2>&1 &
+  SERVER_PID=$!
+  local port=""
+  for _ in $(seq 1 300); do
+    port="$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9][0-9]*\).*/\1/p' "$LOG_DIR/server.log" | head -n1)"
+    [ -n "$port" ] && break
+    kill -0 "$SERVER_PID" 2>/dev/null || break
+    sleep 0.1
+  done
+  if [ -z "$port" ]; then
+    log "server did not report its port; log:"; cat "$LOG_DIR/server.log"
+    return 1
+  fi
+  export ARMPOSE_SERVER="127.0.0.1:$port"
+  log "server pid $SERVER_PID on $ARMPOSE_SERVER (log: $LOG_DIR/server.log)"
+}
+
+wait_healthy() {
+  "$PY" - "$ARMPOSE_SERVER" <<'EOF'
+import sys, time
+import grpc
+from grpc_health.v1 import health_pb2, health_pb2_grpc
+
+target, deadline = sys.argv[1], time.monotonic() + 30
+with grpc.insecure_channel(target) as channel:
+    stub = health_pb2_grpc.HealthStub(channel)
+    while True:
+        try:
+            status = stub.Check(health_pb2.HealthCheckRequest(service="armpose.v1.ArmPose"), timeout=1).status
+            if status == health_pb2.HealthCheckResponse.SERVING:
+                print(f"[test-clients]    {target}: SERVING")
+                sys.exit(0)
+        except grpc.RpcError as exc:
+            status = exc.code()
+        if time.monotonic() > deadline:
+            sys.exit(f"[test-clients] {target} not SERVING after 30 s (last: {status})")
+        time.sleep(0.1)
+EOF
+}
+
+cpp_build() {
+  cmake -S client/cpp -B "$BUILD_DIR" -DARMPOSE_BUILD_TESTS=ON >"$LOG_DIR/cmake.log" 2>&1 \
+    || { cat "$LOG_DIR/cmake.log"; return 1; }
+  cmake --build "$BUILD_DIR" -j"$(nproc)" >"$LOG_DIR/cpp-build.log" 2>&1 \
+    || { tail -n 60 "$LOG_DIR/cpp-build.log"; return 1; }
+}
+
+cpp_test() {
+  ctest --test-dir "$BUILD_DIR" --output-on-failure -j2 >"$LOG_DIR/ctest.log" 2>&1
+  local rc=$?
+  grep -E "tests passed|Failed|\*\*\*|FAILED|Skipped" "$LOG_DIR/ctest.log" | tail -n 40
+  [ "$rc" -eq 0 ] || sed -n '/Failure\|FAILED\|Expected/p' "$LOG_DIR/ctest.log" | head -n 60
+  return "$rc"
+}
+
+cpp_example() {
+  "$BUILD_DIR/armpose_example" --server "$ARMPOSE_SERVER" tests/vectors/sequence_gesture_24.json >"$LOG_DIR/cpp-example.log" \
+    && head -n 3 "$LOG_DIR/cpp-example.log"
+}
+
+go_build() { (cd client/go && ./gen.sh >/dev/null && go build ./... && go vet ./...); }
+
+go_test() { (cd client/go && go test -count=1 ./...); }
+
+go_example() {
+  (cd client/go && go run ./cmd/armpose-example -batch ../../tests/vectors/sequence_left_distorted_12.json) \
+    >"$LOG_DIR/go-example.log" && head -n 3 "$LOG_DIR/go-example.log"
+}
+
+t_start=$SECONDS
+if [ "${ARMPOSE_SKIP_NATIVE_DEPS:-0}" != 1 ]; then
+  step "native deps" .ci/install-native-deps.sh || { log "cannot install the native deps"; exit 1; }
+fi
+step "vectors up to date" "$PY" tools/gen_vectors.py --check
+if [ -z "${ARMPOSE_SERVER:-}" ]; then
+  step "start server" start_server || exit 1
+fi
+step "server healthy" wait_healthy || exit 1
+step "C++ build" cpp_build && { step "C++ tests (ctest)" cpp_test; step "C++ example" cpp_example; }
+step "Go build + vet" go_build && { step "Go tests" go_test; step "Go example" go_example; }
+
+log "total $((SECONDS - t_start)) s"
+if [ "${#failures[@]}" -gt 0 ]; then
+  log "FAILED: ${failures[*]}"
+  exit 1
+fi
+log "all client checks passed"

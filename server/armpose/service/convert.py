@@ -1,0 +1,367 @@
+"""Conversion between armpose.v1 messages and the core's numpy types.
+
+Only conversion lives here: no solving, no gRPC. Every reader raises
+:class:`armpose.InvalidInputError` whose ``field`` is the proto field path.
+
+Convention:
+    Arrays travel as ``Float64Array`` / ``Int32Array`` (shape + little-endian bytes or
+    packed values, C order). Wire ``FrameStatus`` = core :class:`armpose.FrameStatus` + 1.
+    Candidate arrays are ranked along axis 1 (best first), padded with slot -1.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from armpose.camera import Camera
+from armpose.errors import InvalidInputError
+from armpose.flags import FrameStatus
+from armpose.inputs import FACING_CAMERA, SolveOptions
+from armpose.request import Frame, Shoulder
+from armpose.solution import SLOTS, BatchSolution, Candidate
+from armpose_proto.v1 import types_pb2 as pb
+
+SIDES = {pb.ARM_SIDE_UNSPECIFIED: "right", pb.ARM_SIDE_RIGHT: "right", pb.ARM_SIDE_LEFT: "left"}
+ROOTS = {"near": pb.ROOT_NEAR, "far": pb.ROOT_FAR}
+COST_NAMES = ("limit", "comfort", "geometry", "motion", "total")
+OPTION_NAMES = tuple(SolveOptions.__dataclass_fields__)
+# Bytes of one answered candidate / frame in CandidateArrays (for the size limit).
+CANDIDATE_BYTES = 8 * (3 * 4 + 4 + 4 + 4 + 5) + 4 * 4 + 64
+FRAME_BYTES = 2 * 4 + 32
+
+
+# --- arrays -------------------------------------------------------------------------
+
+def is_given(msg) -> bool:
+    """True when a Float64Array / Int32Array holds any value."""
+    return bool(msg.data) or len(msg.values) > 0 or len(msg.shape) > 0
+
+
+def read_array(msg, field: str, dtype: str = "<f8") -> np.ndarray:
+    """numpy view of a Float64Array (``<f8``) or Int32Array (``<i4``), shaped."""
+    shape = tuple(int(s) for s in msg.shape)
+    if msg.data:
+        if len(msg.values):
+            raise InvalidInputError(f"{field}.values", "give data or values, not both")
+        itemsize = np.dtype(dtype).itemsize
+        if len(msg.data) % itemsize:
+            raise InvalidInputError(f"{field}.data", f"length {len(msg.data)} is not a multiple of {itemsize} bytes")
+        arr = np.frombuffer(msg.data, dtype=dtype)
+    else:
+        arr = np.asarray(msg.values, dtype=dtype)
+    expected = math.prod(shape) if shape else 1
+    if arr.size != expected:
+        raise InvalidInputError(f"{field}.shape", f"shape {list(shape)} needs {expected} values, got {arr.size}")
+    return arr.reshape(shape)
+
+
+def write_array(msg, arr: np.ndarray, packed: bool = False) -> None:
+    """Fill a Float64Array / Int32Array from ``arr`` (bytes unless ``packed``)."""
+    is_float = msg.DESCRIPTOR.name == "Float64Array"
+    a = np.ascontiguousarray(arr, dtype="<f8" if is_float else "<i4")
+    msg.shape[:] = a.shape
+    if packed:
+        msg.values[:] = a.ravel().tolist()
+    else:
+        msg.data = a.tobytes()
+
+
+def per_frame(msg, field: str, n: int, item_shape: tuple, default) -> np.ndarray:
+    """An array given per frame (N, *item) or shared (*item, or a scalar/(1,) when item is
+    ``()``), broadcast to (N, *item); ``default`` (or raise when None) when absent."""
+    if not is_given(msg):
+        if default is None:
+            raise InvalidInputError(field, "required")
+        return np.broadcast_to(np.asarray(default, dtype=float), (n, *item_shape))
+    arr = read_array(msg, field)
+    if arr.shape == (n, *item_shape):
+        return arr
+    if arr.shape == item_shape or (item_shape == () and arr.shape == (1,)):
+        return np.broadcast_to(arr.reshape(item_shape), (n, *item_shape))
+    want = f"({n}, {', '.join(map(str, item_shape))})".replace(", )", ")")
+    raise InvalidInputError(f"{field}.shape", f"must be {want} or {list(item_shape)}, got {list(arr.shape)}")
+
+
+# --- request parts ------------------------------------------------------------------
+
+def camera_from_proto(msg, field: str = "camera") -> Camera:
+    """Core camera from a ``Camera`` message (raises naming ``camera.fx_px`` etc.)."""
+    names = {"fx": "fx_px", "fy": "fy_px", "cx": "cx_px", "cy": "cy_px", "skew": "skew_px",
+             "width": "width_px", "distortion": "distortion"}
+    try:
+        return Camera(fx=msg.fx_px, fy=msg.fy_px, cx=msg.cx_px, cy=msg.cy_px, skew=msg.skew_px,
+                      distortion=tuple(msg.distortion), width=int(msg.width_px), height=int(msg.height_px))
+    except InvalidInputError as exc:
+        leaf = exc.field.rsplit(".", 1)[-1]
+        raise InvalidInputError(f"{field}.{names.get(leaf, leaf)}", exc.reason) from exc
+
+
+def options_from_proto(msg, field: str = "options") -> SolveOptions:
+    """Core options; absent fields keep their defaults."""
+    values = {}
+    for fd in msg.DESCRIPTOR.fields:
+        if fd.name in OPTION_NAMES and (msg.HasField(fd.name) if fd.has_presence else getattr(msg, fd.name)):
+            values[fd.name] = getattr(msg, fd.name)
+    options = SolveOptions(**values)
+    options.validate(field)
+    return options
+
+
+def side_from_proto(value: int, field: str = "side") -> str:
+    """``"right"`` or ``"left"``."""
+    if value not in SIDES:
+        raise InvalidInputError(field, f"unknown ArmSide value {value}")
+    return SIDES[value]
+
+
+def rotation_from_proto(msg, field: str) -> np.ndarray | None:
+    """(3, 3) rotation from a ``Rotation3`` (None when empty)."""
+    if not len(msg.row_major):
+        return None
+    if len(msg.row_major) != 9:
+        raise InvalidInputError(f"{field}.row_major", f"must hold 9 values (row-major 3x3), got {len(msg.row_major)}")
+    rot = np.array(msg.row_major, dtype=float).reshape(3, 3)
+    if not np.isfinite(rot).all():
+        raise InvalidInputError(f"{field}.row_major", "must be finite")
+    if np.abs(rot.T @ rot - np.eye(3)).max() > 1e-6 or np.linalg.det(rot) < 0:
+        raise InvalidInputError(f"{field}.row_major", "must be a proper rotation matrix (RᵀR = I, det = +1)")
+    return rot
+
+
+def optional_length(msg, name: str, field: str | None = None) -> float | None:
+    """An ``optional double`` length [m] (None when absent); must be finite and > 0."""
+    if not msg.HasField(name):
+        return None
+    value = getattr(msg, name)
+    if not math.isfinite(value) or value <= 0:
+        raise InvalidInputError(field or name, f"must be a finite length > 0 m, got {value!r}")
+    return float(value)
+
+
+def shoulder_from_proto(msg, field: str = "shoulder") -> Shoulder:
+    """Core shoulder from the ``Shoulder`` oneof."""
+    mode = msg.WhichOneof("mode")
+    if mode == "position_in_camera_m":
+        p = msg.position_in_camera_m
+        return Shoulder("position", position_in_camera_m=np.array([p.x, p.y, p.z]))
+    if mode == "depth":
+        return Shoulder("depth", pixel_px=np.array([msg.depth.u_px, msg.depth.v_px]), depth_m=msg.depth.depth_m)
+    if mode == "scale_free":
+        return Shoulder("scale_free", pixel_px=np.array([msg.scale_free.u_px, msg.scale_free.v_px]))
+    raise InvalidInputError(field, "required: set one of position_in_camera_m, depth, scale_free")
+
+
+def frame_from_proto(req) -> Frame:
+    """Core frame of a ``SolveFrameRequest``."""
+    for name in ("elbow", "wrist"):
+        if not req.HasField(name):
+            raise InvalidInputError(name, "required")
+    return Frame(
+        elbow_px=np.array([req.elbow.u_px, req.elbow.v_px]),
+        wrist_px=np.array([req.wrist.u_px, req.wrist.v_px]),
+        shoulder=shoulder_from_proto(req.shoulder),
+        elbow_confidence=req.elbow.confidence if req.elbow.HasField("confidence") else 1.0,
+        wrist_confidence=req.wrist.confidence if req.wrist.HasField("confidence") else 1.0,
+    )
+
+
+# Core field names of a single frame -> SolveFrameRequest field paths.
+FRAME_FIELDS = {
+    "elbow_px": "elbow", "wrist_px": "wrist", "elbow_confidence": "elbow.confidence",
+    "wrist_confidence": "wrist.confidence", "torso_rotation": "rotation_camera_body",
+    "shoulder.pixel_px": "shoulder", "shoulder.depth_m": "shoulder.depth.depth_m",
+    "shoulder.position_in_camera_m": "shoulder.position_in_camera_m",
+}
+
+
+def frame_field(core_field: str, shoulder_mode: str | None) -> str:
+    """The SolveFrameRequest path of a core field name."""
+    if core_field == "shoulder.pixel_px" and shoulder_mode:
+        return f"shoulder.{shoulder_mode}"
+    return FRAME_FIELDS.get(core_field, core_field)
+
+
+# --- answers ------------------------------------------------------------------------
+
+def _vec3(msg, v) -> None:
+    msg.x, msg.y, msg.z = float(v[0]), float(v[1]), float(v[2])
+
+
+def candidate_to_proto(c: Candidate, msg) -> None:
+    """Fill a ``Candidate`` message from a core candidate."""
+    msg.slot = c.slot
+    msg.elbow_root = ROOTS[c.elbow_root]
+    msg.wrist_root = ROOTS[c.wrist_root]
+    _vec3(msg.elbow_in_camera_m, c.elbow_in_camera_m)
+    _vec3(msg.wrist_in_camera_m, c.wrist_in_camera_m)
+    _vec3(msg.elbow_in_torso_m, c.elbow_in_torso_m)
+    _vec3(msg.wrist_in_torso_m, c.wrist_in_torso_m)
+    msg.joint_angles_rad[:] = c.joint_angles_rad.tolist()
+    msg.ik_branch = c.ik_branch
+    msg.limit_distance_rad[:] = c.limit_distance_rad.tolist()
+    msg.flags = c.flags
+    msg.elbow_miss_m, msg.wrist_miss_m = c.elbow_miss_m, c.wrist_miss_m
+    msg.elbow_incidence, msg.wrist_incidence = c.elbow_incidence, c.wrist_incidence
+    for name in COST_NAMES:
+        setattr(msg.cost, name, c.cost[name])
+    msg.plausible = c.plausible
+    if c.elbow_covariance_m2 is not None:
+        msg.elbow_covariance_m2[:] = np.asarray(c.elbow_covariance_m2).ravel().tolist()
+    if c.wrist_covariance_m2 is not None:
+        msg.wrist_covariance_m2[:] = np.asarray(c.wrist_covariance_m2).ravel().tolist()
+
+
+def ranked_slots(solution: BatchSolution, frames: np.ndarray, k: int,
+                 chosen: np.ndarray | None = None) -> np.ndarray:
+    """(M, k) slots of ``frames`` best first, -1 padded. With ``chosen`` (M,) and k = 1
+    the chosen slot is used instead of the best-ranked one."""
+    if chosen is not None and k == 1:
+        return np.asarray(chosen, dtype=np.int64).reshape(-1, 1)
+    return solution.order[frames, :k].astype(np.int64)
+
+
+def candidate_arrays(solution: BatchSolution, frames: np.ndarray, slots: np.ndarray) -> dict[str, np.ndarray]:
+    """Gather the candidate arrays of rows ``frames`` (M,) at ``slots`` (M, K), padding zeroed."""
+    pad = slots < 0
+    keep = ~pad
+    any_pad = bool(pad.any())
+    flat = (frames[:, None] * SLOTS + np.where(pad, 0, slots)).ravel()  # rows of the (N·4, ...) views
+
+    def take(a: np.ndarray) -> np.ndarray:
+        out = np.take(a.reshape(-1, *a.shape[2:]), flat, axis=0).reshape(*slots.shape, *a.shape[2:])
+        if any_pad:
+            out[pad] = 0
+        return out
+
+    cost = np.concatenate([solution.cost, solution.total_cost[..., None]], axis=-1)
+    out = {
+        "count": keep.sum(axis=1),
+        "slot": slots,
+        "elbow_in_camera_m": take(solution.elbow_in_camera_m),
+        "wrist_in_camera_m": take(solution.wrist_in_camera_m),
+        "elbow_in_torso_m": take(solution.elbow_in_torso_m),
+        "wrist_in_torso_m": take(solution.wrist_in_torso_m),
+        "joint_angles_rad": take(solution.joint_angles_rad),
+        "ik_branch": take(solution.ik_branch),
+        "limit_distance_rad": take(solution.limit_distance_rad),
+        "flags": take(solution.flags.astype(np.int64)),
+        "elbow_miss_m": take(solution.elbow_miss_m),
+        "wrist_miss_m": take(solution.wrist_miss_m),
+        "elbow_incidence": take(solution.elbow_incidence),
+        "wrist_incidence": take(solution.wrist_incidence),
+        "cost": take(cost),
+        "plausible": take(solution.plausible),
+    }
+    if solution.elbow_covariance_m2 is not None:
+        out["elbow_covariance_m2"] = take(solution.elbow_covariance_m2)
+    if solution.wrist_covariance_m2 is not None:
+        out["wrist_covariance_m2"] = take(solution.wrist_covariance_m2)
+    return out
+
+
+def concat_candidate_arrays(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """Concatenate gathered candidate arrays along the row axis."""
+    if len(parts) == 1:
+        return parts[0]
+    keys = set.intersection(*(set(p) for p in parts))
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0] if k in keys}
+
+
+def fill_candidate_arrays(msg, arrays: dict[str, np.ndarray], k: int, packed: bool) -> None:
+    """Fill a ``CandidateArrays`` message."""
+    msg.candidates_per_frame = k
+    for name, arr in arrays.items():
+        write_array(getattr(msg, name), arr, packed)
+
+
+def status_to_proto(status: np.ndarray) -> np.ndarray:
+    """Core FrameStatus values -> wire FrameStatus values."""
+    return status.astype(np.int32) + 1
+
+
+def error_to_proto(err: InvalidInputError, msg, field_names: dict[str, str] | None = None, offset: int = 0) -> None:
+    """Fill a ``FrameError`` from a per-frame core error."""
+    msg.frame_index = int(err.frame or 0) + offset
+    msg.field = (field_names or {}).get(err.field, err.field)
+    msg.reason = err.reason
+
+
+# --- frame arrays (SolveBatch, TrackSequence chunks) ----------------------------------
+
+# Core per-frame field names -> FrameArrays field names (the "shoulder" entry is set per
+# request from the shoulder mode used).
+ARRAY_FIELDS = {"torso_rotation": "rotation_camera_body", "shoulder": "shoulder_in_camera_m"}
+
+
+def frame_count(msg, field: str = "frames") -> int:
+    """N of a ``FrameArrays`` (first dimension of elbow_px), checked > 0."""
+    if not is_given(msg.elbow_px):
+        raise InvalidInputError(f"{field}.elbow_px", "required")
+    shape = tuple(msg.elbow_px.shape)
+    if len(shape) != 2 or shape[1] != 2 or shape[0] == 0:
+        raise InvalidInputError(f"{field}.elbow_px.shape", f"must be [N, 2] with N >= 1, got {list(shape)}")
+    return int(shape[0])
+
+
+def arrays_from_proto(msg, camera: Camera, n: int, upper_arm_m: float, forearm_m: float,
+                      rotation: np.ndarray | None, field: str = "frames"
+                      ) -> tuple[dict[str, np.ndarray], dict[int, InvalidInputError], dict[str, str]]:
+    """Per-frame solver arrays of a ``FrameArrays`` with N = ``n`` frames.
+
+    Returns:
+        The arrays for :meth:`armpose.BatchInput.build`, the errors of frames whose
+        shoulder cannot be resolved (their shoulder is NaN so the solver rejects them),
+        and the core-to-wire field-name map for the solver's own per-frame errors.
+    """
+    f = f"{field}."
+    elbow = read_array(msg.elbow_px, f + "elbow_px")
+    if not is_given(msg.wrist_px):
+        raise InvalidInputError(f + "wrist_px", "required")
+    wrist = read_array(msg.wrist_px, f + "wrist_px")
+    if wrist.shape != (n, 2):
+        raise InvalidInputError(f + "wrist_px.shape", f"must be [{n}, 2] like elbow_px, got {list(wrist.shape)}")
+    names = dict(ARRAY_FIELDS)
+    pre: dict[int, InvalidInputError] = {}
+    has_pos, has_px = is_given(msg.shoulder_in_camera_m), is_given(msg.shoulder_px)
+    if has_pos == has_px:
+        raise InvalidInputError(f + "shoulder_in_camera_m", "give exactly one of shoulder_in_camera_m and shoulder_px")
+    if has_pos:
+        if is_given(msg.shoulder_depth_m):
+            raise InvalidInputError(f + "shoulder_depth_m", "only with shoulder_px")
+        shoulder = per_frame(msg.shoulder_in_camera_m, f + "shoulder_in_camera_m", n, (3,), None)
+    else:
+        px = per_frame(msg.shoulder_px, f + "shoulder_px", n, (2,), None)
+        depth = per_frame(msg.shoulder_depth_m, f + "shoulder_depth_m", n, (), 1.0)
+        names["shoulder"] = "shoulder_px"
+        shoulder = np.array(camera.pixels_to_rays(np.where(np.isfinite(px), px, 0.0)) * depth[:, None])
+        for i in np.flatnonzero(~np.isfinite(px).all(axis=1)):
+            pre[int(i)] = InvalidInputError("shoulder_px", "must be finite (got NaN or inf)", frame=int(i))
+        with np.errstate(invalid="ignore"):
+            bad_depth = ~(np.isfinite(depth) & (depth > 0))
+        for i in np.flatnonzero(bad_depth):
+            pre.setdefault(int(i), InvalidInputError("shoulder_depth_m", "must be a finite depth > 0 m", frame=int(i)))
+        if pre:
+            shoulder[list(pre)] = np.nan
+    rot = per_frame(msg.rotation_camera_body, f + "rotation_camera_body", n, (3, 3),
+                    FACING_CAMERA if rotation is None else rotation)
+    arrays = {
+        "elbow_px": elbow, "wrist_px": wrist, "shoulder_in_camera_m": shoulder,
+        "upper_arm_m": per_frame(msg.upper_arm_m, f + "upper_arm_m", n, (), upper_arm_m),
+        "forearm_m": per_frame(msg.forearm_m, f + "forearm_m", n, (), forearm_m),
+        "rotation_camera_body": rot,
+        "elbow_confidence": per_frame(msg.elbow_confidence, f + "elbow_confidence", n, (), 1.0),
+        "wrist_confidence": per_frame(msg.wrist_confidence, f + "wrist_confidence", n, (), 1.0),
+    }
+    return arrays, pre, names
+
+
+def merge_errors(solution: BatchSolution, pre: dict[int, InvalidInputError]) -> list[InvalidInputError]:
+    """The solver's per-frame errors with the conversion errors taking precedence."""
+    if not pre:
+        return solution.errors
+    merged = {e.frame: e for e in solution.errors}
+    merged.update(pre)
+    solution.status[list(pre)] = FrameStatus.INVALID_INPUT
+    return [merged[i] for i in sorted(merged)]

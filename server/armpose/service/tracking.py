@@ -1,0 +1,157 @@
+"""One TrackSequence session: solve each chunk, decode it online, emit rows in order.
+
+Fixed-lag semantics (armpose_service.proto, TrackSequenceResponse): a provisional row per
+new frame at once, a final row ``lag`` frames later (or at half-close); a provisional row
+is dropped when its frame is final in the same answer. Without ``armpose.sequence`` (or
+with decoder ``"single"``) every frame is final at once with its best-ranked slot.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from armpose.errors import InvalidInputError
+from armpose.service import convert as cv
+from armpose.solution import BatchSolution
+from armpose_proto.v1 import types_pb2 as pb
+
+DEFAULT_LAG_FRAMES = 5
+DECODERS = ("viterbi", "greedy", "single")
+
+
+class TrackSession:
+    """State of one TrackSequence stream (never shared between streams).
+
+    Args:
+        servicer: the servicer (its solver, limits and conversions).
+        config: the stream's ``TrackConfig`` (validated here).
+    """
+
+    def __init__(self, servicer, config) -> None:
+        self.servicer = servicer
+        spec = servicer.arm.spec
+        self.camera = servicer._camera(config) if config.HasField("camera") else None
+        if self.camera is None:
+            raise InvalidInputError("config.camera", "required")
+        self.side = cv.side_from_proto(config.side, "config.side")
+        self.options = cv.options_from_proto(config.options, "config.options")
+        l1 = cv.optional_length(config, "upper_arm_m", "config.upper_arm_m")
+        l2 = cv.optional_length(config, "forearm_m", "config.forearm_m")
+        self.l1 = spec.upper_arm_m if l1 is None else l1
+        self.l2 = spec.forearm_m if l2 is None else l2
+        self.rotation = cv.rotation_from_proto(config.rotation_camera_body, "config.rotation_camera_body")
+        self.selection = config.selection
+        self.packed = config.response_encoding == pb.ARRAY_ENCODING_PACKED
+        method = config.decoder or "viterbi"
+        if method not in DECODERS:
+            raise InvalidInputError("config.decoder", f"must be one of {DECODERS}, got {method!r}")
+        lag = int(config.lag_frames) if config.HasField("lag_frames") else DEFAULT_LAG_FRAMES
+        self.decoder = None
+        if method != "single":
+            try:
+                from armpose.sequence import OnlineDecoder
+            except ImportError:
+                method = "single"  # fallback until the sequence module is installed
+            else:
+                try:
+                    self.decoder = OnlineDecoder(spec, method=method, lag=lag)
+                except InvalidInputError as exc:
+                    field = {"method": "config.decoder", "lag": "config.lag_frames"}.get(exc.field, exc.field)
+                    raise InvalidInputError(field, exc.reason) from exc
+        self.decoder_name = method
+        self.lag = lag if self.decoder is not None else 0
+        self.n = 0
+        self.final_upto = 0
+        self.last_t: float | None = None
+        self.last_solution: BatchSolution | None = None
+        self.chunks: list[tuple[int, BatchSolution, np.ndarray]] = []  # (first frame, solution, timestamps)
+
+    def push(self, frames, resp) -> int:
+        """Solve a chunk, decode it and fill ``resp`` with the rows that are due."""
+        n = cv.frame_count(frames)
+        k = self.servicer._check_size(n, self.selection)
+        if not cv.is_given(frames.timestamps_s):
+            raise InvalidInputError("frames.timestamps_s", "required in TrackSequence")
+        t = cv.read_array(frames.timestamps_s, "frames.timestamps_s")
+        if t.shape != (n,):
+            raise InvalidInputError("frames.timestamps_s.shape", f"must be [{n}] like elbow_px, got {list(t.shape)}")
+        self._check_times(t)
+        solution, errors, names = self.servicer._solve_arrays(frames, self.camera, self.side, self.options, n,
+                                                              self.l1, self.l2, self.rotation)
+        first = self.n
+        self.chunks.append((first, solution, t))
+        self.last_solution = solution
+        self.n += n
+        self.last_t = float(t[-1])
+        if self.decoder is None:
+            best = solution.order[:, 0].astype(np.int64)
+            rows = (np.arange(first, first + n), best, np.ones(n, bool))
+        else:
+            rows = _rows(self.decoder.push(solution, t))
+        self._fill(resp, rows, k)
+        for err in errors:
+            cv.error_to_proto(err, resp.errors.add(), names, offset=first)
+        return n
+
+    def empty(self, resp) -> None:
+        """Fill ``resp`` with no rows (a message without frames)."""
+        self._fill(resp, _rows([]), 1 if self.selection == pb.CANDIDATE_SELECTION_BEST_ONLY else 4)
+
+    def finish(self, resp) -> None:
+        """Final rows of every frame not final yet (the client half-closed)."""
+        decisions = self.decoder.finish() if self.decoder is not None else []
+        self._fill(resp, _rows(decisions), 1 if self.selection == pb.CANDIDATE_SELECTION_BEST_ONLY else 4)
+
+    def _check_times(self, t: np.ndarray) -> None:
+        bad = np.flatnonzero(~np.isfinite(t))
+        if bad.size:
+            raise InvalidInputError(f"frames.timestamps_s[{int(bad[0])}]", "must be finite")
+        prev = np.concatenate([[-np.inf if self.last_t is None else self.last_t], t[:-1]])
+        bad = np.flatnonzero(t <= prev)
+        if bad.size:
+            i = int(bad[0])
+            raise InvalidInputError(f"frames.timestamps_s[{i}]",
+                                    f"must be strictly increasing over the stream (frame {self.n + i})")
+
+    def _fill(self, resp, rows: tuple[np.ndarray, np.ndarray, np.ndarray], k: int) -> None:
+        frames, slots, final = rows
+        order = np.lexsort((final, frames))
+        frames, slots, final = frames[order], slots[order], final[order]
+        starts = np.array([c[0] for c in self.chunks], dtype=np.int64)
+        which = np.searchsorted(starts, frames, side="right") - 1
+        parts, status, times = [], [], []
+        for c in np.unique(which):
+            sel = which == c
+            first, solution, t = self.chunks[int(c)]
+            local = frames[sel] - first
+            parts.append(cv.candidate_arrays(solution, local,
+                                             cv.ranked_slots(solution, local, k, slots[sel])))
+            status.append(solution.status[local])
+            times.append(t[local])
+        if parts:
+            arrays = cv.concat_candidate_arrays(parts)
+            status_arr, times_arr = np.concatenate(status), np.concatenate(times)
+        else:
+            none = np.zeros(0, np.int64)
+            arrays = (cv.candidate_arrays(self.last_solution, none, np.zeros((0, k), np.int64))
+                      if self.last_solution is not None else {"count": none, "slot": np.zeros((0, k))})
+            status_arr, times_arr = np.zeros(0, np.int8), np.zeros(0)
+        cv.write_array(resp.frame_index, frames, self.packed)
+        cv.write_array(resp.timestamps_s, times_arr, self.packed)
+        cv.write_array(resp.is_final, final.astype(np.int32), self.packed)
+        cv.write_array(resp.status, cv.status_to_proto(status_arr), self.packed)
+        cv.write_array(resp.chosen_slot, slots, self.packed)
+        cv.fill_candidate_arrays(resp.candidates, arrays, k, self.packed)
+        if final.any():  # frames are finalised in order: drop chunks that are all final
+            self.final_upto = max(self.final_upto, int(frames[final].max()) + 1)
+        while self.chunks and self.chunks[0][0] + self.chunks[0][1].n <= self.final_upto:
+            self.chunks.pop(0)
+
+
+def _rows(decisions) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(frames, slots, final) of decoder decisions, dropping a provisional row whose frame
+    is final in the same list."""
+    final_frames = {d.frame for d in decisions if d.final}
+    kept = [d for d in decisions if d.final or d.frame not in final_frames]
+    return (np.array([d.frame for d in kept], dtype=np.int64), np.array([d.slot for d in kept], dtype=np.int64),
+            np.array([d.final for d in kept], dtype=bool))
