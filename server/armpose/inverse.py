@@ -48,34 +48,39 @@ def angle_difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 @dataclass
 class InverseResult:
-    """Both values of every joint, per point pair.
+    """Both values of every joint, per point pair (leading shape S).
 
     Attributes:
-        first, flipped: four arrays each, ``q_j`` for pick 0 and pick 1 [rad], wrapped
-            into ``[lower_j, lower_j + 2π)``.
-        sin_polar: ``sin θ2 = |u_xy| ≥ 0``.
-        sin_flexion: ``sin θ4 = |f3_xy| ≥ 0``.
-        elbow_flexion_rad: unsigned θ4 [rad].
-        straight: θ4 below the straight-arm tolerance: θ3 is poorly determined (and
-            chosen, not measured, below 1e-9 rad).
-        shoulder_singular: upper arm along base z: θ1 was chosen, not measured.
+        values: (S..., 2, 4) ``values[..., p, j]`` is joint j's value for pick p (0 first,
+            1 flipped) [rad], wrapped into ``[lower_j, lower_j + 2π)``.
+        sin_polar: (S...) ``sin θ2 = |u_xy| ≥ 0``.
+        sin_flexion: (S...) ``sin θ4 = |f3_xy| ≥ 0``.
+        elbow_flexion_rad: (S...) unsigned θ4 [rad].
+        straight: (S...) θ4 below the straight-arm tolerance: θ3 is poorly determined
+            (and chosen, not measured, below 1e-9 rad).
+        shoulder_singular: (S...) upper arm along base z: θ1 was chosen, not measured.
     """
 
-    first: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
-    flipped: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+    values: np.ndarray
     sin_polar: np.ndarray
     sin_flexion: np.ndarray
     elbow_flexion_rad: np.ndarray
     straight: np.ndarray
     shoulder_singular: np.ndarray
 
-    def pick(self, joint: int, flipped: np.ndarray) -> np.ndarray:
-        """Joint ``joint``'s value where ``flipped`` (bool array) says which."""
-        return np.where(flipped, self.flipped[joint], self.first[joint])
+    def branches(self) -> np.ndarray:
+        """(S..., 4, 4) joint vectors of the four branches, ``[..., branch, joint]``."""
+        flat = self.values.reshape(self.values.shape[:-2] + (8,))
+        return flat[..., BRANCH_INDEX]
 
     def branch(self, index: np.ndarray) -> np.ndarray:
-        """Joint vectors (..., 4) of the branch chosen per entry."""
-        return np.stack([self.pick(j, BRANCH_PICK[index, j] == 1) for j in range(4)], axis=-1)
+        """Joint vectors (S..., 4) of the branch chosen per entry."""
+        index = np.broadcast_to(np.asarray(index), self.values.shape[:-2])
+        return np.take_along_axis(self.branches(), index[..., None, None], axis=-2)[..., 0, :]
+
+
+# Flat index into values.reshape(..., 8) of branch b's joint j: pick · 4 + j.
+BRANCH_INDEX = BRANCH_PICK * 4 + np.arange(4)
 
 
 def _components(v):
@@ -119,12 +124,10 @@ def joint_values(u, f, offset: np.ndarray, lower: np.ndarray, upper: np.ndarray,
     if np.any(undefined):
         q3 = 0.5 * (lower[2] + upper[2]) if default_q3 is None else default_q3
         theta3 = np.where(undefined, q3 + offset[2], theta3)
-    thetas = (theta1, theta2, theta3, theta4)
-    first = tuple(wrap(t - offset[j], lower[j]) for j, t in enumerate(thetas))
-    flips = (theta1 + np.pi, -theta2, theta3 + np.pi, -theta4)
-    flipped = tuple(wrap(t - offset[j], lower[j]) for j, t in enumerate(flips))
-    return InverseResult(first=first, flipped=flipped, sin_polar=s2, sin_flexion=sin4,
-                         elbow_flexion_rad=theta4, straight=theta4 < straight_tol_rad, shoulder_singular=singular)
+    values = np.stack([theta1, theta2, theta3, theta4, theta1 + np.pi, -theta2, theta3 + np.pi, -theta4], axis=-1)
+    values = wrap(values.reshape(values.shape[:-1] + (2, 4)) - offset, lower)
+    return InverseResult(values=values, sin_polar=s2, sin_flexion=sin4, elbow_flexion_rad=theta4,
+                         straight=theta4 < straight_tol_rad, shoulder_singular=singular)
 
 
 def limit_distance(values: np.ndarray, lower: float, upper: float) -> np.ndarray:

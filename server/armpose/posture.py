@@ -48,7 +48,7 @@ def joint_angles(spec: ArmModelSpec, elbow_in_torso_m: np.ndarray, wrist_in_tors
     u = u / np.linalg.norm(u, axis=-1, keepdims=True)
     f = f / np.linalg.norm(f, axis=-1, keepdims=True)
     inv = joint_values(u, f, spec.theta_offset_rad, spec.lower_rad, spec.upper_rad)
-    margins = (float(margin_rad),) * 4
+    margins = np.full(4, float(margin_rad))
     branch, q, dist, _, _, within = choose_branches(inv, spec.lower_rad, spec.upper_rad, spec.comfort_q_rad,
                                                     margins, 1.0, 1.0)
     return PostureAngles(q=q, ik_branch=branch, limit_distance_rad=dist, within_limits=within,

@@ -19,15 +19,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from armpose.inverse import BRANCH_PICK, InverseResult, angle_difference, limit_distance
+from armpose.inverse import BRANCH_INDEX, InverseResult, angle_difference, limit_distance
 
 INCIDENCE_WEIGHT = 0.05
 COST_PARTS = ("limit", "comfort", "geometry", "motion")
 _MARGIN_FLOOR = 0.05  # sin θ below which a poorly determined angle's margin stops growing
 
 
-def angular_margins(sigma_seg1_rad, sigma_seg2_rad, inv: InverseResult, sigmas: float) -> tuple:
-    """Soft limit margins of the four joints [rad], from the angular noise of each
+def angular_margins(sigma_seg1_rad, sigma_seg2_rad, inv: InverseResult, sigmas: float) -> np.ndarray:
+    """Soft limit margins (..., 4) of the four joints [rad], from the angular noise of each
     segment's direction (σ_seg = pixel σ / segment length in pixels).
 
     The azimuth θ1 is poorly determined when the upper arm is near base z (÷ sin θ2),
@@ -36,47 +36,36 @@ def angular_margins(sigma_seg1_rad, sigma_seg2_rad, inv: InverseResult, sigmas: 
     m1 = sigmas * np.asarray(sigma_seg1_rad, dtype=float)
     m2 = sigmas * np.asarray(sigma_seg2_rad, dtype=float)
     both = m1 + m2
-    return (m1 / np.maximum(inv.sin_polar, _MARGIN_FLOOR), np.broadcast_to(m1, inv.sin_polar.shape),
-            both / np.maximum(inv.sin_flexion, _MARGIN_FLOOR), np.broadcast_to(both, inv.sin_polar.shape))
+    shape = inv.sin_polar.shape
+    return np.stack([m1 / np.maximum(inv.sin_polar, _MARGIN_FLOOR), np.broadcast_to(m1, shape),
+                     both / np.maximum(inv.sin_flexion, _MARGIN_FLOOR), np.broadcast_to(both, shape)], axis=-1)
 
 
 def choose_branches(inv: InverseResult, lower: np.ndarray, upper: np.ndarray, comfort_q: np.ndarray,
-                    margins: tuple, weight_limit: float, weight_comfort: float):
+                    margins, weight_limit: float, weight_comfort: float):
     """Pick, per candidate, the IK branch with the lowest limit + comfort cost, preferring
-    branches within the soft margins.
+    branches within the soft margins (``margins``: (..., 4) or a scalar) [rad].
 
     Returns:
         branch (...,) int, q (..., 4), limit_dist (..., 4) [rad], limit (...,), comfort (...,),
         within (...,) bool.
     """
-    span = upper - lower
-    dist, comfort_sq, inside = [], [], []
-    for j in range(4):
-        pair = (inv.first[j], inv.flipped[j])
-        d = [limit_distance(v, lower[j], upper[j]) for v in pair]
-        dist.append(d)
-        comfort_sq.append([(angle_difference(v, comfort_q[j]) * (1.0 / span[j])) ** 2 for v in pair])
-        inside.append([dk <= margins[j] for dk in d])
-    limits, comforts, withins, keys = [], [], [], []
-    for pick in BRANCH_PICK:
-        limit = dist[0][pick[0]] + dist[1][pick[1]] + dist[2][pick[2]] + dist[3][pick[3]]
-        comfort = np.sqrt(0.25 * (comfort_sq[0][pick[0]] + comfort_sq[1][pick[1]]
-                                  + comfort_sq[2][pick[2]] + comfort_sq[3][pick[3]]))
-        within = inside[0][pick[0]] & inside[1][pick[1]] & inside[2][pick[2]] & inside[3][pick[3]]
-        limits.append(limit)
-        comforts.append(comfort)
-        withins.append(within)
-        keys.append(weight_limit * limit + weight_comfort * comfort + 1e6 * ~within)
-    branch = np.argmin(np.stack(keys, axis=-1), axis=-1)
+    values = inv.values                                                    # (..., 2, 4)
+    dist = limit_distance(values, lower, upper)
+    comfort_sq = (angle_difference(values, comfort_q) * (1.0 / (upper - lower))) ** 2
+    inside = dist <= np.asarray(margins, dtype=float)[..., None, :]
+    flat = values.shape[:-2] + (8,)
+    dist_b = dist.reshape(flat)[..., BRANCH_INDEX]                          # (..., 4 branches, 4 joints)
+    limit_b = dist_b.sum(axis=-1)
+    comfort_b = np.sqrt(comfort_sq.reshape(flat)[..., BRANCH_INDEX].mean(axis=-1))
+    within_b = inside.reshape(flat)[..., BRANCH_INDEX].all(axis=-1)
+    key = weight_limit * limit_b + weight_comfort * comfort_b + 1e6 * ~within_b
+    branch = np.argmin(key, axis=-1)
     take = branch[..., None]
-
-    def gather(values: list) -> np.ndarray:
-        return np.take_along_axis(np.stack(values, axis=-1), take, axis=-1)[..., 0]
-
-    flipped = [BRANCH_PICK[branch, j] == 1 for j in range(4)]
-    q = np.stack([inv.pick(j, flipped[j]) for j in range(4)], axis=-1)
-    limit_dist = np.stack([np.where(flipped[j], dist[j][1], dist[j][0]) for j in range(4)], axis=-1)
-    return branch, q, limit_dist, gather(limits), gather(comforts), gather(withins)
+    q = np.take_along_axis(values.reshape(flat)[..., BRANCH_INDEX], take[..., None], axis=-2)[..., 0, :]
+    limit_dist = np.take_along_axis(dist_b, take[..., None], axis=-2)[..., 0, :]
+    pick = lambda a: np.take_along_axis(a, take, axis=-1)[..., 0]  # noqa: E731
+    return branch, q, limit_dist, pick(limit_b), pick(comfort_b), pick(within_b)
 
 
 def geometry_cost(elbow_miss_m, wrist_miss_m, elbow_incidence, wrist_incidence, miss_tolerance_m):

@@ -82,9 +82,9 @@ def solve_frame(kinematics: ArmModel, inp: BatchInput, index: int, options: Solv
             values, straight, singular, flexion, sin_polar, sin_flexion = _joint_values_pinocchio(
                 arm, base_joint3, u, f, options)
             one = lambda x: np.array([x], dtype=float)  # noqa: E731
-            inv = InverseResult(first=tuple(one(v) for v in values[:, 0]), flipped=tuple(one(v) for v in values[:, 1]),
-                                sin_polar=one(sin_polar), sin_flexion=one(sin_flexion), elbow_flexion_rad=one(flexion),
-                                straight=np.array([straight]), shoulder_singular=np.array([singular]))
+            inv = InverseResult(values=values.T[None], sin_polar=one(sin_polar), sin_flexion=one(sin_flexion),
+                                elbow_flexion_rad=one(flexion), straight=np.array([straight]),
+                                shoulder_singular=np.array([singular]))
             s1 = options.pixel_sigma_px * metres_per_px / l1
             s2 = options.pixel_sigma_px * metres_per_px / l2
             margins = angular_margins(s1, s2, inv, options.limit_margin_sigmas)

@@ -5,7 +5,9 @@ Methods of :func:`decode`:
 - ``"single"``: each frame's best-ranked candidate (no temporal information);
 - ``"greedy"``: the paper's trajectory building (:mod:`armpose.sequence.greedy`);
 - ``"viterbi"``: global second-order decoding (:mod:`armpose.sequence.viterbi`), costs
-  in :mod:`armpose.sequence.costs`.
+  in :mod:`armpose.sequence.costs` and :mod:`armpose.sequence.kalman`. Give it a solution
+  solved with ``SolveOptions(covariance=True)``: the candidates' covariances tell it how
+  much of the apparent motion is keypoint noise.
 
 :class:`OnlineDecoder` runs the Viterbi decoder on a stream with a fixed lag.
 """

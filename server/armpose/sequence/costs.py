@@ -44,8 +44,8 @@ from armpose.solution import BatchSolution
 class DecoderWeights:
     """Weights of the decoder's cost terms (dimensionless).
 
-    The defaults were tuned on seeds 1000–1039 of ``benchmarks/disambiguation.py``
-    (``--seed 1000 --sequences 40``), never on the reported seeds 0–99.
+    The defaults were tuned on seeds 1000–1029 of ``benchmarks/disambiguation.py``
+    (``--seed 1000 --sequences 30``), never on the reported seeds 0–99 (docs/SEQUENCES.md).
 
     Attributes:
         limit, comfort, geometry: weights of the solver's cost parts (unary).

@@ -63,9 +63,14 @@ class OnlineDecoder:
     def push(self, solution: BatchSolution, timestamps_s: np.ndarray) -> list[Decision]:
         """Add a chunk of frames; return provisional decisions for the new frames not
         yet final and final decisions for every frame that became final, in frame order."""
+        from armpose.errors import InvalidInputError
         from armpose.sequence import check_timestamps
-        t = check_timestamps(timestamps_s, solution.n, self._last_t)
         first = self._n
+        try:
+            t = check_timestamps(timestamps_s, solution.n, self._last_t)
+        except InvalidInputError as exc:  # number the frame in the stream, not the chunk
+            frame = None if exc.frame is None else first + exc.frame
+            raise InvalidInputError(exc.field, exc.reason, frame) from exc
         for fc in frames_with_candidates(solution, t, self.weights, first_index=first):
             self._lattice.add(fc)
             self._lattice_frame.append(fc.index)
@@ -103,4 +108,9 @@ class OnlineDecoder:
                 self._lattice.fix(m - 1 - pos, slot)
             out.append(Decision(i, slot, True))
         self._final_upto = upto
+        open_entries = len(self._lattice_frame) - int(np.searchsorted(self._lattice_frame, upto))
+        keep = open_entries + 2
+        if len(self._lattice_frame) > keep:
+            self._lattice.forget(keep)
+            del self._lattice_frame[:-keep]
         return out

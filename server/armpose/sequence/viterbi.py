@@ -109,6 +109,14 @@ class Lattice:
             t -= 1
         return path[::-1]
 
+    def forget(self, keep_last: int) -> None:
+        """Drop all but the last ``keep_last`` (>= 2) frames: paths are then never traced
+        further back (streams stay bounded in memory)."""
+        keep_last = max(int(keep_last), 2)
+        if len(self.frames) > keep_last:
+            del self.frames[:-keep_last]
+            del self.back[:-keep_last]
+
     def fix(self, frame_from_end: int, slot: int) -> None:
         """Keep only states whose best path has ``slot`` at the frame ``frame_from_end``
         steps before the last (0 = last), so later answers agree with a final one."""
