@@ -200,7 +200,9 @@ def test_track_sequence_rows_in_order_and_final_once(client, scene_data, armpose
 
         dec, ref = OnlineDecoder(spec, "viterbi", 4), []
         for ch in _chunks(scene_data, 16):
-            sol = armpose_solver.solve_arrays(scene.batch_input(ch["elbow_px"], ch["wrist_px"]))
+            # The stream solves with covariances for the Viterbi decoder, as should anyone.
+            sol = armpose_solver.solve_arrays(scene.batch_input(ch["elbow_px"], ch["wrist_px"]),
+                                              SolveOptions(covariance=True))
             ref += [d for d in dec.push(sol, ch["timestamps_s"]) if d.final]
         ref += dec.finish()
         np.testing.assert_array_equal(slots, [d.slot for d in sorted(ref, key=lambda d: d.frame)])

@@ -44,12 +44,7 @@ class ArmPose:
                      default_q3: np.ndarray | None = None) -> BatchSolution:
         """Vectorised solve of N frames given as arrays (the fast path)."""
         options.validate()
-        solution = solve_batch(self.spec, inp, options, default_q3)
-        if options.covariance:  # SPEC §10, first-order propagation of pixel_sigma_px
-            from armpose.uncertainty import propagate
-            solution.elbow_covariance_m2, solution.wrist_covariance_m2 = propagate(
-                self.spec, inp, options, solution, default_q3)
-        return solution
+        return solve_batch(self.spec, inp, options, default_q3)
 
     def solve_batch(self, request: SolveRequest) -> BatchSolution:
         """Solve every frame of a request; bad frames are in ``errors``, others answered."""

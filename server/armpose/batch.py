@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import replace
 
 import numpy as np
 
@@ -61,7 +62,8 @@ def solve_batch(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions = Sol
     Args:
         spec: the arm model.
         inp: the frames (validated here, per frame).
-        options: noise level, tolerances, cost weights.
+        options: noise level, tolerances, cost weights; ``options.covariance`` also fills
+            each candidate's 3D covariance (armpose.uncertainty).
         default_q3: (N,) humeral rotation to use where it is unobservable (straight arm),
             e.g. the previous frame's [rad]; default: the middle of its range.
         threads: worker threads over chunks of :data:`CHUNK_FRAMES` frames (numpy
@@ -84,6 +86,11 @@ def solve_batch(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions = Sol
     else:
         chunk_errors = [run(bound) for bound in bounds]
     out.errors = [e for errors in chunk_errors for e in errors]
+    if options.covariance:  # SPEC §10: first-order propagation of pixel_sigma_px
+        from armpose.uncertainty import propagate  # it calls back here, without covariance
+
+        out.elbow_covariance_m2, out.wrist_covariance_m2 = propagate(
+            spec, inp, replace(options, covariance=False), out, default_q3)
     return out
 
 

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import csv
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -164,7 +164,7 @@ def run_compare(spec: ArmModelSpec, n_sequences: int = 8, n_frames: int = 120,
                     continue
                 try:
                     t0 = time.perf_counter()
-                    sol_d = solve_batch(spec, inp, options)
+                    sol_d = solve_batch(spec, inp, replace(options, covariance=True))  # the decoders weigh by it
                     slots = slots_from_decoded(decode(spec, sol_d, times, method=name), n_frames)
                     record(method, slots, time.perf_counter() - t0)
                 except Exception as exc:  # noqa: BLE001 - an optional module under construction

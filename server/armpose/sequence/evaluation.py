@@ -5,7 +5,7 @@ Shared by the tests and ``benchmarks/disambiguation.py``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -13,7 +13,6 @@ from armpose.batch import solve_batch
 from armpose.inputs import SolveOptions
 from armpose.model.spec import ArmModelSpec
 from armpose.solution import BatchSolution
-from armpose.uncertainty import propagate
 from armpose.synthetic import Scene, add_noise, gesture_sequence, random_scene
 
 
@@ -51,9 +50,7 @@ def solve_sequence(spec: ArmModelSpec, scene: Scene, timestamps_s: np.ndarray, q
     wrist_px = add_noise(rng, scene.camera.project(wrist), sigma_px)
     opts = options or SolveOptions(pixel_sigma_px=sigma_px)
     inp = scene.batch_input(elbow_px, wrist_px)
-    sol = solve_batch(spec, inp, opts)
-    if covariance:
-        sol.elbow_covariance_m2, sol.wrist_covariance_m2 = propagate(spec, inp, opts, sol)
+    sol = solve_batch(spec, inp, replace(opts, covariance=covariance))
     err = 0.5 * (np.linalg.norm(sol.elbow_in_camera_m - elbow[:, None], axis=-1)
                  + np.linalg.norm(sol.wrist_in_camera_m - wrist[:, None], axis=-1))
     masked = np.where(sol.valid, err, np.inf)

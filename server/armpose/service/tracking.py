@@ -8,6 +8,8 @@ with decoder ``"single"``) every frame is final at once with its best-ranked slo
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from armpose.errors import InvalidInputError
@@ -58,6 +60,9 @@ class TrackSession:
                 except InvalidInputError as exc:
                     field = {"method": "config.decoder", "lag": "config.lag_frames"}.get(exc.field, exc.field)
                     raise InvalidInputError(field, exc.reason) from exc
+        if self.decoder is not None:
+            # The Viterbi costs weigh motion by each candidate's covariance (docs/SEQUENCES.md).
+            self.options = replace(self.options, covariance=True)
         self.decoder_name = method
         self.lag = lag if self.decoder is not None else 0
         self.n = 0
