@@ -45,7 +45,7 @@ def camera_to_arm_rotations(inp: BatchInput, spec: ArmModelSpec) -> tuple[np.nda
     return body_from_camera, base_from_torso @ body_from_camera
 
 
-CHUNK_FRAMES = 4096  # keeps a chunk's temporaries in cache
+CHUNK_FRAMES = 8192  # measured best on 2 cores: small enough for cache, large enough to share the GIL
 
 
 def _rotate(rotations: np.ndarray, v: tuple, shared: bool) -> tuple:
@@ -195,7 +195,7 @@ def _solve_chunk(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions, def
     keep = valid.astype(float)  # invalid slots hold zeros
     for name, value in (("elbow_in_camera_m", elbow_cam), ("wrist_in_camera_m", wrist_cam),
                         ("elbow_in_torso_m", elbow_torso), ("wrist_in_torso_m", wrist_torso),
-                        ("joint_angles_rad", q), ("limit_distance_rad", limit_dist),
+                        ("joint_angles_rad", tuple(q)), ("limit_distance_rad", tuple(limit_dist)),
                         ("cost", (limit_cost, comfort_cost, geometry, 0.0))):
         dest = getattr(out, name)[rows]
         for i in range(dest.shape[-1]):

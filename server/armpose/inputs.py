@@ -116,6 +116,27 @@ class BatchInput:
             side=side,
         )
 
+    def _clearly_valid(self) -> bool:
+        """Cheap test that every frame passes (a few reductions, so that small batches do
+        not pay for the per-field search below); False means "look closer"."""
+        if self.n == 0:
+            return True
+        rot = self.rotation_camera_body
+        total = (self.elbow_px.sum() + self.wrist_px.sum() + self.shoulder_in_camera_m.sum()
+                 + self.upper_arm_m.sum() + self.forearm_m.sum() + rot.sum())
+        if not np.isfinite(total):
+            return False
+        conf = np.concatenate([self.elbow_confidence, self.wrist_confidence])
+        if not (self.shoulder_in_camera_m[:, 2].min() > 0 and self.upper_arm_m.min() > 0
+                and self.forearm_m.min() > 0 and conf.min() >= 0 and conf.max() <= 1):
+            return False
+        if not (rot == rot[:1]).all():
+            return False
+        (a, b, c), (d, e, f), (g, h, i) = rot[0].tolist()
+        det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+        gram = rot[0].T @ rot[0]
+        return det > 0 and float(np.abs(gram - np.eye(3)).max()) < 1e-6
+
     def slice(self, start: int, stop: int) -> "BatchInput":
         """Frames ``start:stop`` (views, no copy)."""
         per_frame = ("elbow_px", "wrist_px", "shoulder_in_camera_m", "upper_arm_m", "forearm_m",
@@ -124,6 +145,8 @@ class BatchInput:
 
     def validate(self) -> list[InvalidInputError]:
         """Check every frame; return one error per bad frame (first bad field), in order."""
+        if self._clearly_valid():
+            return []
         bad: dict[int, InvalidInputError] = {}
 
         def check(mask: np.ndarray, name: str, reason: str) -> None:

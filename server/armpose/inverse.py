@@ -36,22 +36,34 @@ BRANCH_PICK = np.array([[0, 0, 0, 0], [0, 0, 1, 1], [1, 1, 1, 0], [1, 1, 0, 1]])
 
 def wrap(x: np.ndarray, lower: float) -> np.ndarray:
     """Angles modulo 2π represented in ``[lower, lower + 2π)`` [rad] (floor, not np.mod:
-    several times faster and equal up to rounding)."""
-    return x - TWO_PI * np.floor((x - lower) * INV_TWO_PI)
+    several times faster and equal up to rounding). In-place ops: one temporary."""
+    turns = np.subtract(x, lower)
+    turns *= INV_TWO_PI
+    np.floor(turns, out=turns)
+    turns *= TWO_PI
+    return np.subtract(x, turns, out=turns)
 
 
 def angle_difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Signed ``a − b`` wrapped into ``[−π, π)`` [rad]."""
-    d = a - b
-    return d - TWO_PI * np.floor((d + np.pi) * INV_TWO_PI)
+    d = np.subtract(a, b)
+    turns = d + np.pi
+    turns *= INV_TWO_PI
+    np.floor(turns, out=turns)
+    turns *= TWO_PI
+    d -= turns
+    return d
 
 
 @dataclass
 class InverseResult:
     """Both values of every joint, per point pair (leading shape S).
 
+    Joint and pick axes come first so that per-joint constants broadcast over long,
+    contiguous inner loops (a trailing axis of 4 makes every numpy loop 4 long).
+
     Attributes:
-        values: (S..., 2, 4) ``values[..., p, j]`` is joint j's value for pick p (0 first,
+        values: (2, 4, S...) ``values[p, j]`` is joint j's value for pick p (0 first,
             1 flipped) [rad], wrapped into ``[lower_j, lower_j + 2π)``.
         sin_polar: (S...) ``sin θ2 = |u_xy| ≥ 0``.
         sin_flexion: (S...) ``sin θ4 = |f3_xy| ≥ 0``.
@@ -69,18 +81,23 @@ class InverseResult:
     shoulder_singular: np.ndarray
 
     def branches(self) -> np.ndarray:
-        """(S..., 4, 4) joint vectors of the four branches, ``[..., branch, joint]``."""
-        flat = self.values.reshape(self.values.shape[:-2] + (8,))
-        return flat[..., BRANCH_INDEX]
+        """(4 branches, 4 joints, S...) joint values of the four branches."""
+        return self.values.reshape((8,) + self.values.shape[2:])[BRANCH_INDEX]
 
     def branch(self, index: np.ndarray) -> np.ndarray:
-        """Joint vectors (S..., 4) of the branch chosen per entry."""
-        index = np.broadcast_to(np.asarray(index), self.values.shape[:-2])
-        return np.take_along_axis(self.branches(), index[..., None, None], axis=-2)[..., 0, :]
+        """Joint vectors (S..., 4) of the branch chosen per entry (index: (S...) ints)."""
+        index = np.broadcast_to(np.asarray(index), self.values.shape[2:])
+        chosen = np.take_along_axis(self.branches(), index[None, None], axis=0)[0]
+        return np.moveaxis(chosen, 0, -1)
 
 
-# Flat index into values.reshape(..., 8) of branch b's joint j: pick · 4 + j.
+# BRANCH_INDEX[b, j]: index into values.reshape(8, ...) of branch b's joint j (pick · 4 + j).
 BRANCH_INDEX = BRANCH_PICK * 4 + np.arange(4)
+
+
+def per_joint(constants: np.ndarray, ndim: int) -> np.ndarray:
+    """(4,) per-joint constants shaped (4, 1, ...) to broadcast against (4, S...) of ``ndim`` dims."""
+    return np.asarray(constants, dtype=float).reshape((4,) + (1,) * (ndim - 1))
 
 
 def _components(v):
@@ -124,8 +141,13 @@ def joint_values(u, f, offset: np.ndarray, lower: np.ndarray, upper: np.ndarray,
     if np.any(undefined):
         q3 = 0.5 * (lower[2] + upper[2]) if default_q3 is None else default_q3
         theta3 = np.where(undefined, q3 + offset[2], theta3)
-    values = np.stack([theta1, theta2, theta3, theta4, theta1 + np.pi, -theta2, theta3 + np.pi, -theta4], axis=-1)
-    values = wrap(values.reshape(values.shape[:-1] + (2, 4)) - offset, lower)
+    shape = np.broadcast_shapes(np.shape(theta1), np.shape(theta3))
+    values = np.empty((2, 4) + shape)
+    values[0] = theta1, theta2, theta3, theta4
+    np.add(values[0, 0::2], np.pi, out=values[1, 0::2])   # θ1 + π, θ3 + π
+    np.negative(values[0, 1::2], out=values[1, 1::2])      # −θ2, −θ4
+    values -= per_joint(offset, values.ndim - 1)
+    values = wrap(values, per_joint(lower, values.ndim - 1))
     return InverseResult(values=values, sin_polar=s2, sin_flexion=sin4, elbow_flexion_rad=theta4,
                          straight=theta4 < straight_tol_rad, shoulder_singular=singular)
 
@@ -133,4 +155,6 @@ def joint_values(u, f, offset: np.ndarray, lower: np.ndarray, upper: np.ndarray,
 def limit_distance(values: np.ndarray, lower: float, upper: float) -> np.ndarray:
     """How far wrapped angles (in ``[lower, lower+2π)``) are outside ``[lower, upper]``,
     going the shorter way round [rad]; 0 inside."""
-    return np.maximum(np.minimum(values - upper, lower + TWO_PI - values), 0.0)
+    above = np.subtract(values, upper)
+    np.minimum(above, np.subtract(lower + TWO_PI, values), out=above)
+    return np.maximum(above, 0.0, out=above)

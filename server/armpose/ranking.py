@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from armpose.inverse import BRANCH_INDEX, InverseResult, angle_difference, limit_distance
+from armpose.inverse import BRANCH_INDEX, BRANCH_PICK, InverseResult, angle_difference, limit_distance, per_joint
 
 INCIDENCE_WEIGHT = 0.05
 COST_PARTS = ("limit", "comfort", "geometry", "motion")
@@ -27,7 +27,7 @@ _MARGIN_FLOOR = 0.05  # sin θ below which a poorly determined angle's margin st
 
 
 def angular_margins(sigma_seg1_rad, sigma_seg2_rad, inv: InverseResult, sigmas: float) -> np.ndarray:
-    """Soft limit margins (..., 4) of the four joints [rad], from the angular noise of each
+    """Soft limit margins (4, S...) of the four joints [rad], from the angular noise of each
     segment's direction (σ_seg = pixel σ / segment length in pixels).
 
     The azimuth θ1 is poorly determined when the upper arm is near base z (÷ sin θ2),
@@ -38,34 +38,55 @@ def angular_margins(sigma_seg1_rad, sigma_seg2_rad, inv: InverseResult, sigmas: 
     both = m1 + m2
     shape = inv.sin_polar.shape
     return np.stack([m1 / np.maximum(inv.sin_polar, _MARGIN_FLOOR), np.broadcast_to(m1, shape),
-                     both / np.maximum(inv.sin_flexion, _MARGIN_FLOOR), np.broadcast_to(both, shape)], axis=-1)
+                     both / np.maximum(inv.sin_flexion, _MARGIN_FLOOR), np.broadcast_to(both, shape)])
 
 
 def choose_branches(inv: InverseResult, lower: np.ndarray, upper: np.ndarray, comfort_q: np.ndarray,
                     margins, weight_limit: float, weight_comfort: float):
     """Pick, per candidate, the IK branch with the lowest limit + comfort cost, preferring
-    branches within the soft margins (``margins``: (..., 4) or a scalar) [rad].
+    branches within the soft margins (``margins``: (4, S...), or (4,) for all) [rad].
 
     Returns:
-        branch (...,) int, q (..., 4), limit_dist (..., 4) [rad], limit (...,), comfort (...,),
-        within (...,) bool.
+        branch (S...) int, q (4, S...), limit_dist (4, S...) [rad], limit (S...),
+        comfort (S...), within (S...) bool. Joint-major, like :class:`InverseResult`.
     """
-    values = inv.values                                                    # (..., 2, 4)
-    dist = limit_distance(values, lower, upper)
-    comfort_sq = (angle_difference(values, comfort_q) * (1.0 / (upper - lower))) ** 2
-    inside = dist <= np.asarray(margins, dtype=float)[..., None, :]
-    flat = values.shape[:-2] + (8,)
-    dist_b = dist.reshape(flat)[..., BRANCH_INDEX]                          # (..., 4 branches, 4 joints)
-    limit_b = dist_b.sum(axis=-1)
-    comfort_b = np.sqrt(comfort_sq.reshape(flat)[..., BRANCH_INDEX].mean(axis=-1))
-    within_b = inside.reshape(flat)[..., BRANCH_INDEX].all(axis=-1)
-    key = weight_limit * limit_b + weight_comfort * comfort_b + 1e6 * ~within_b
-    branch = np.argmin(key, axis=-1)
-    take = branch[..., None]
-    q = np.take_along_axis(values.reshape(flat)[..., BRANCH_INDEX], take[..., None], axis=-2)[..., 0, :]
-    limit_dist = np.take_along_axis(dist_b, take[..., None], axis=-2)[..., 0, :]
-    pick = lambda a: np.take_along_axis(a, take, axis=-1)[..., 0]  # noqa: E731
-    return branch, q, limit_dist, pick(limit_b), pick(comfort_b), pick(within_b)
+    values = inv.values                                                    # (2, 4, S...)
+    ndim = values.ndim - 1
+    lo, hi = per_joint(lower, ndim), per_joint(upper, ndim)
+    dist = limit_distance(values, lo, hi)
+    comfort_sq = angle_difference(values, per_joint(comfort_q, ndim))
+    comfort_sq *= per_joint(1.0 / (upper - lower), ndim)
+    np.square(comfort_sq, out=comfort_sq)
+    margins = np.asarray(margins, dtype=float)
+    inside = dist <= (margins if margins.ndim == ndim else per_joint(margins, ndim))
+    limits, comforts, withins = [], [], []
+    for pick in BRANCH_PICK:  # sums of views: no (4, 4, S) copies
+        limits.append(dist[pick[0], 0] + dist[pick[1], 1] + dist[pick[2], 2] + dist[pick[3], 3])
+        comforts.append(np.sqrt(0.25 * (comfort_sq[pick[0], 0] + comfort_sq[pick[1], 1]
+                                        + comfort_sq[pick[2], 2] + comfort_sq[pick[3], 3])))
+        withins.append(inside[pick[0], 0] & inside[pick[1], 1] & inside[pick[2], 2] & inside[pick[3], 3])
+    keys = [weight_limit * limit + weight_comfort * comfort + 1e6 * ~within
+            for limit, comfort, within in zip(limits, comforts, withins)]
+    branch = _argmin4(keys)
+    # Joint j of the chosen branch is entry BRANCH_INDEX[branch, j] of values.reshape(8, ...).
+    index = np.moveaxis(BRANCH_INDEX[branch], -1, 0)                     # (4, S...)
+    flat = (8,) + values.shape[2:]
+    q = np.take_along_axis(values.reshape(flat), index, axis=0)
+    limit_dist = np.take_along_axis(dist.reshape(flat), index, axis=0)
+    limit = limit_dist[0] + limit_dist[1] + limit_dist[2] + limit_dist[3]
+    within = np.take_along_axis(np.stack(withins), branch[None], axis=0)[0]
+    comfort = np.take_along_axis(np.stack(comforts), branch[None], axis=0)[0]
+    return branch, q, limit_dist, limit, comfort, within
+
+
+def _argmin4(keys: list) -> np.ndarray:
+    """``np.argmin(np.stack(keys), axis=0)`` for four arrays, ties to the lowest index, as
+    a tournament of elementwise comparisons (argmin over a short leading axis is ~10×
+    slower)."""
+    first = (keys[1] < keys[0]).astype(np.int8)
+    second = (keys[3] < keys[2]).astype(np.int8) + np.int8(2)
+    later = np.minimum(keys[2], keys[3]) < np.minimum(keys[0], keys[1])
+    return first + later * (second - first)
 
 
 def geometry_cost(elbow_miss_m, wrist_miss_m, elbow_incidence, wrist_incidence, miss_tolerance_m):
