@@ -45,6 +45,7 @@ def camera_to_arm_rotations(inp: BatchInput, spec: ArmModelSpec) -> tuple[np.nda
     return body_from_camera, base_from_torso @ body_from_camera
 
 
+_DEFAULT_THREADS = min(os.cpu_count() or 1, 4)
 CHUNK_FRAMES = 8192  # measured best on 2 cores: small enough for cache, large enough to share the GIL
 
 
@@ -79,7 +80,7 @@ def solve_batch(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions = Sol
         part = inp if (a, b) == (0, n) else inp.slice(a, b)
         return _solve_chunk(spec, part, options, None if q3 is None else q3[a:b], out, a)
 
-    workers = min(threads or min(os.cpu_count() or 1, 4), len(bounds))
+    workers = min(threads or _DEFAULT_THREADS, len(bounds))
     if workers > 1:
         with ThreadPoolExecutor(max_workers=workers) as pool:
             chunk_errors = list(pool.map(run, bounds))
@@ -124,18 +125,18 @@ def _solve_chunk(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions, def
     # Elbow roots (N,), then elbow points (N, 2): [near, far].
     eh = ray_sphere.intersect((d_elbow[:, 0], d_elbow[:, 1], d_elbow[:, 2]), (sx, sy, sz), l1,
                               options.double_root_tol_m)
-    lam_e = np.stack([eh.near, eh.far], axis=1)
+    lam_e = np.array([eh.near, eh.far]).T  # (N, 2); np.array beats np.stack on small batches
     ex2, ey2, ez2 = lam_e * d_elbow[:, 0:1], lam_e * d_elbow[:, 1:2], lam_e * d_elbow[:, 2:3]
     # Wrist roots per elbow root (N, 2), then the four slots (N, 4): slot = 2·elbow + wrist.
     wx, wy, wz = d_wrist[:, 0:1], d_wrist[:, 1:2], d_wrist[:, 2:3]
     wh = ray_sphere.intersect((wx, wy, wz), (ex2, ey2, ez2), l2[:, None], options.double_root_tol_m)
-    lam_w = np.stack([wh.near, wh.far], axis=2).reshape(n, SLOTS)
+    lam_w = _interleave(wh.near, wh.far)
     wrist_cam = (lam_w * wx, lam_w * wy, lam_w * wz)
     elbow_cam = tuple(np.repeat(c, 2, axis=1) for c in (ex2, ey2, ez2))
     wrist_missed = np.repeat(wh.missed, 2, axis=1)
     wrist_miss = np.repeat(wh.miss_m, 2, axis=1)
-    wrist_valid = np.stack([wh.near_valid, wh.far_valid], axis=2).reshape(n, SLOTS)
-    elbow_valid = np.repeat(np.stack([eh.near_valid, eh.far_valid], axis=1), 2, axis=1)
+    wrist_valid = _interleave(wh.near_valid, wh.far_valid)
+    elbow_valid = np.repeat(np.array([eh.near_valid, eh.far_valid]).T, 2, axis=1)
     valid = elbow_valid & wrist_valid & ~(wrist_missed & (wrist_miss > miss_tol))  # SPEC §4.3
     valid &= ~skip[:, None]
     elbow_miss = eh.miss_m[:, None]
@@ -211,6 +212,14 @@ def _solve_chunk(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions, def
     out.count[rows] = count
     out.status[rows] = status
     return errors
+
+
+def _interleave(near: np.ndarray, far: np.ndarray) -> np.ndarray:
+    """(N, 2) near and far wrist roots per elbow root → (N, 4) slots (2·elbow + wrist)."""
+    out = np.empty((near.shape[0], SLOTS), near.dtype)
+    out[:, 0::2] = near
+    out[:, 1::2] = far
+    return out
 
 
 def _normalise(v: tuple) -> tuple:

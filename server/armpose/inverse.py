@@ -124,7 +124,7 @@ def joint_values(u, f, offset: np.ndarray, lower: np.ndarray, upper: np.ndarray,
     singular = s2 < 1e-12
     inv_s2 = 1.0 / np.maximum(s2, 1e-300)
     c1, s1 = -ux * inv_s2, -uy * inv_s2
-    if np.any(singular):
+    if singular.any():
         mid1 = 0.5 * (lower[0] + upper[0]) + offset[0]
         theta1 = np.where(singular, mid1, theta1)
         c1 = np.where(singular, np.cos(mid1), c1)
@@ -138,7 +138,7 @@ def joint_values(u, f, offset: np.ndarray, lower: np.ndarray, upper: np.ndarray,
     theta4 = np.arctan2(sin4, f3z)
     theta3 = np.arctan2(-f3y, -f3x)
     undefined = theta4 < 1e-9
-    if np.any(undefined):
+    if undefined.any():
         q3 = 0.5 * (lower[2] + upper[2]) if default_q3 is None else default_q3
         theta3 = np.where(undefined, q3 + offset[2], theta3)
     shape = np.broadcast_shapes(np.shape(theta1), np.shape(theta3))

@@ -36,9 +36,12 @@ def angular_margins(sigma_seg1_rad, sigma_seg2_rad, inv: InverseResult, sigmas: 
     m1 = sigmas * np.asarray(sigma_seg1_rad, dtype=float)
     m2 = sigmas * np.asarray(sigma_seg2_rad, dtype=float)
     both = m1 + m2
-    shape = inv.sin_polar.shape
-    return np.stack([m1 / np.maximum(inv.sin_polar, _MARGIN_FLOOR), np.broadcast_to(m1, shape),
-                     both / np.maximum(inv.sin_flexion, _MARGIN_FLOOR), np.broadcast_to(both, shape)])
+    margins = np.empty((4,) + inv.sin_polar.shape)
+    np.divide(m1, np.maximum(inv.sin_polar, _MARGIN_FLOOR), out=margins[0])
+    margins[1] = m1
+    np.divide(both, np.maximum(inv.sin_flexion, _MARGIN_FLOOR), out=margins[2])
+    margins[3] = both
+    return margins
 
 
 def choose_branches(inv: InverseResult, lower: np.ndarray, upper: np.ndarray, comfort_q: np.ndarray,
@@ -68,14 +71,18 @@ def choose_branches(inv: InverseResult, lower: np.ndarray, upper: np.ndarray, co
     keys = [weight_limit * limit + weight_comfort * comfort + 1e6 * ~within
             for limit, comfort, within in zip(limits, comforts, withins)]
     branch = _argmin4(keys)
-    # Joint j of the chosen branch is entry BRANCH_INDEX[branch, j] of values.reshape(8, ...).
-    index = np.moveaxis(BRANCH_INDEX[branch], -1, 0)                     # (4, S...)
-    flat = (8,) + values.shape[2:]
-    q = np.take_along_axis(values.reshape(flat), index, axis=0)
-    limit_dist = np.take_along_axis(dist.reshape(flat), index, axis=0)
+    # Joint j of the chosen branch is entry BRANCH_INDEX[branch, j] of values.reshape(8, M):
+    # one flat gather (np.take_along_axis costs more in Python than in C on small batches).
+    shape = branch.shape
+    m = branch.size
+    columns = np.arange(m)
+    rows = BRANCH_INDEX[branch.ravel()].T                                  # (4, M)
+    q = values.reshape(8, m)[rows, columns].reshape((4,) + shape)
+    limit_dist = dist.reshape(8, m)[rows, columns].reshape((4,) + shape)
     limit = limit_dist[0] + limit_dist[1] + limit_dist[2] + limit_dist[3]
-    within = np.take_along_axis(np.stack(withins), branch[None], axis=0)[0]
-    comfort = np.take_along_axis(np.stack(comforts), branch[None], axis=0)[0]
+    chosen = branch.ravel(), columns
+    within = np.array(withins).reshape(4, m)[chosen].reshape(shape)
+    comfort = np.array(comforts).reshape(4, m)[chosen].reshape(shape)
     return branch, q, limit_dist, limit, comfort, within
 
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from armpose.errors import InvalidInputError
 from armpose.model.spec import ArmModelSpec
-from armpose.sequence.costs import DecoderWeights, MotionCost, frames_with_candidates
+from armpose.sequence.costs import DecoderWeights, MotionCost, candidate_arrays, frames_with_candidates
 from armpose.sequence.greedy import greedy
 from armpose.sequence.online import Decision, OnlineDecoder
 from armpose.sequence.viterbi import Lattice
@@ -66,14 +66,13 @@ def decode(spec: ArmModelSpec, solution: BatchSolution, timestamps_s: np.ndarray
     if method == "single":
         return np.where(solution.count > 0, solution.order[:, 0], -1).astype(np.int64)
     w = weights or DecoderWeights()
-    frames = frames_with_candidates(solution, t, w)
     if method == "greedy":
-        return greedy(frames, solution.n)
+        return greedy(frames_with_candidates(solution, t, w), solution.n)
+    frames = candidate_arrays(solution, t, w)
     lattice = Lattice(MotionCost(spec, w))
-    for f in frames:
-        lattice.add(f)
+    lattice.extend(frames)
     out = np.full(solution.n, -1, np.int64)
-    out[[f.index for f in frames]] = lattice.best_path()
+    out[frames.index] = lattice.best_path()
     return out
 
 

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from armpose.model.spec import ArmModelSpec
-from armpose.sequence.joint_space import BRANCH_SIGNS, aligned_difference, observability
+from armpose.sequence.joint_space import BRANCH_SIGNS, aligned_difference, observability, sum_last
 from armpose.solution import BatchSolution
 
 
@@ -101,10 +101,7 @@ class FrameCandidates:
 def frames_with_candidates(solution: BatchSolution, timestamps_s: np.ndarray, weights: DecoderWeights,
                            first_index: int = 0) -> list[FrameCandidates]:
     """The frames that have at least one valid slot, with their unary costs."""
-    comfort = solution.cost[..., 1]
-    unary = (weights.limit * solution.cost[..., 0] + weights.comfort * comfort
-             + weights.comfort_squared * comfort**2 + weights.geometry * solution.cost[..., 2])
-    unary = np.where(solution.valid, unary, np.inf)
+    unary = unary_costs(solution, weights)
     sigma_q = joint_noise(solution, weights.missing_sigma_rad)
     out = []
     for i in np.flatnonzero(solution.valid.any(axis=1)):
@@ -114,6 +111,45 @@ def frames_with_candidates(solution: BatchSolution, timestamps_s: np.ndarray, we
             elbow=solution.elbow_in_camera_m[i].copy(), wrist=solution.wrist_in_camera_m[i].copy(),
             flags=solution.flags[i].copy(), sigma_q=sigma_q[i]))
     return out
+
+
+@dataclass
+class CandidateArrays:
+    """The same as a list of :class:`FrameCandidates`, as arrays over the M frames that
+    have candidates (what the Viterbi decoder consumes, without per-frame objects).
+
+    Attributes:
+        index: (M,) frame numbers; t_s: (M,) timestamps [s]; valid: (M, 4);
+        q: (M, 4, 4) [rad]; unary: (M, 4) (inf where invalid); sigma_q: (M, 4) [rad].
+    """
+
+    index: np.ndarray
+    t_s: np.ndarray
+    valid: np.ndarray
+    q: np.ndarray
+    unary: np.ndarray
+    sigma_q: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.index.shape[0])
+
+
+def unary_costs(solution: BatchSolution, weights: DecoderWeights) -> np.ndarray:
+    """(N, 4) unary cost per candidate (inf where invalid)."""
+    comfort = solution.cost[..., 1]
+    unary = (weights.limit * solution.cost[..., 0] + weights.comfort * comfort
+             + weights.comfort_squared * comfort**2 + weights.geometry * solution.cost[..., 2])
+    return np.where(solution.valid, unary, np.inf)
+
+
+def candidate_arrays(solution: BatchSolution, timestamps_s: np.ndarray, weights: DecoderWeights,
+                     first_index: int = 0) -> CandidateArrays:
+    """The frames that have at least one valid slot, as :class:`CandidateArrays`."""
+    rows = np.flatnonzero(solution.valid.any(axis=1))
+    return CandidateArrays(
+        index=rows + first_index, t_s=np.asarray(timestamps_s, dtype=float)[rows], valid=solution.valid[rows],
+        q=solution.joint_angles_rad[rows], unary=unary_costs(solution, weights)[rows],
+        sigma_q=joint_noise(solution, weights.missing_sigma_rad)[rows])
 
 
 def joint_noise(solution: BatchSolution, missing_sigma_rad: float = 0.2) -> np.ndarray:
@@ -141,7 +177,7 @@ class MotionCost:
     def _cost(self, value: np.ndarray, noise_var: np.ndarray, limit: np.ndarray, weight: float) -> np.ndarray:
         prior_var = limit**2 / max(weight, 1e-12)
         over = np.maximum((np.abs(value) - 3.0 * np.sqrt(noise_var)) / limit - 1.0, 0.0)
-        return (value**2 / (prior_var + noise_var)).sum(-1) + self.w.over_limit * (over**2).sum(-1)
+        return sum_last(value**2 / (prior_var + noise_var)) + self.w.over_limit * sum_last(over**2)
 
     def step(self, a: FrameCandidates, b: FrameCandidates) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Velocities between every slot of a and of b.
@@ -156,6 +192,44 @@ class MotionCost:
         vel = weight * diff / dt
         noise = ((a.sigma_q[:, None] ** 2 + b.sigma_q[None, :] ** 2) / dt**2)[..., None]
         return self._cost(vel, noise, self.v_max, self.w.velocity), vel, branch
+
+    def steps(self, q: np.ndarray, sigma_q: np.ndarray, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`step` for every consecutive pair of P + 1 frames at once.
+
+        Args:
+            q: (P + 1, 4, 4) joint vectors per frame and slot; sigma_q: (P + 1, 4); t_s: (P + 1,).
+
+        Returns:
+            cost (P, 4, 4), weighted velocity (P, 4, 4, 4) and branch index (P, 4, 4).
+        """
+        dt = np.maximum(t_s[1:] - t_s[:-1], 1e-6)[:, None, None]                  # (P, 1, 1)
+        obs = observability(q, self.offset)                                        # (P + 1, 4, 4)
+        weight = np.minimum(obs[:-1, :, None, :], obs[1:, None, :, :])
+        diff, branch = aligned_difference(q[1:, None, :, :], q[:-1, :, None, :], self.offset, weight)
+        vel = weight * diff / dt[..., None]
+        noise = ((sigma_q[:-1, :, None] ** 2 + sigma_q[1:, None, :] ** 2) / dt**2)[..., None]
+        return self._cost(vel, noise, self.v_max, self.w.velocity), vel, branch
+
+    def accelerations(self, sigma_q: np.ndarray, t_s: np.ndarray, vel: np.ndarray, branch: np.ndarray) -> np.ndarray:
+        """:meth:`acceleration` for every triple of P + 2 frames at once.
+
+        Args:
+            sigma_q: (P + 2, 4); t_s: (P + 2,); vel, branch: :meth:`steps` results (P + 1 pairs).
+
+        Returns:
+            cost (P, 4, 4, 4) [slot i, slot j, slot k] at each middle frame.
+        """
+        h = np.maximum(t_s[1:] - t_s[:-1], 1e-6)
+        h1, h2 = h[:-1], h[1:]
+        v_ij, v_jk = vel[:-1], vel[1:]
+        signs = BRANCH_SIGNS[branch[:-1]]                                          # (P, i, j, 4)
+        v_jk_in_i = signs[:, :, :, None, :] * v_jk[:, None, :, :, :]               # (P, i, j, k, 4)
+        acc = 2.0 * (v_jk_in_i - v_ij[:, :, :, None, :]) / (h1 + h2)[:, None, None, None, None]
+        ci, ck = 2.0 / ((h1 + h2) * h1), 2.0 / ((h1 + h2) * h2)
+        ci, ck = ci[:, None, None, None], ck[:, None, None, None]
+        noise = ((ci * sigma_q[:-2, :, None, None]) ** 2 + ((ci + ck) * sigma_q[1:-1, None, :, None]) ** 2
+                 + (ck * sigma_q[2:, None, None, :]) ** 2)[..., None]
+        return self._cost(acc, noise, self.a_max, self.w.acceleration)
 
     def acceleration(self, frames: tuple[FrameCandidates, FrameCandidates, FrameCandidates],
                      prev: tuple, cur: tuple) -> np.ndarray:

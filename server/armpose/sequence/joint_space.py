@@ -22,6 +22,14 @@ BRANCH_SIGNS = np.array([[1, 1, 1, 1], [1, 1, 1, -1], [1, -1, 1, 1], [1, -1, 1, 
 BRANCH_SHIFT = np.array([[0, 0, 0, 0], [0, 0, 1, 0], [1, 0, 1, 0], [1, 0, 0, 0]], dtype=float) * np.pi
 
 
+def sum_last(x: np.ndarray) -> np.ndarray:
+    """``x.sum(axis=-1)``, bit for bit, unrolled when the last axis has 4 entries (numpy
+    reduces a short last axis as ``((x0 + x1) + x2) + x3`` but several times slower)."""
+    if x.shape[-1] != 4:
+        return x.sum(axis=-1)
+    return ((x[..., 0] + x[..., 1]) + x[..., 2]) + x[..., 3]
+
+
 def equivalents(q: np.ndarray, offset: np.ndarray) -> np.ndarray:
     """The four joint vectors (..., 4 branches, 4) that place the arm as q (..., 4) does [rad]."""
     theta = np.asarray(q, dtype=float)[..., None, :] + offset
@@ -54,7 +62,7 @@ def aligned_difference(q_to: np.ndarray, q_from: np.ndarray, offset: np.ndarray,
     cand = equivalents(q_to, offset)                                  # (..., 4, 4)
     diff = angle_difference(cand, np.asarray(q_from, dtype=float)[..., None, :])
     w = 1.0 if weight is None else np.asarray(weight)[..., None, :]
-    e = np.argmin(((w * diff) ** 2).sum(axis=-1), axis=-1)
+    e = np.argmin(sum_last((w * diff) ** 2), axis=-1)
     return np.take_along_axis(diff, e[..., None, None], axis=-2)[..., 0, :], e
 
 

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+from bisect import bisect_left
 from dataclasses import dataclass
 
 import numpy as np
 
 from armpose.model.spec import ArmModelSpec
-from armpose.sequence.costs import DecoderWeights, MotionCost, frames_with_candidates
+from armpose.sequence.costs import DecoderWeights, MotionCost, candidate_arrays
 from armpose.sequence.viterbi import Lattice
 from armpose.solution import BatchSolution
 
@@ -71,46 +72,56 @@ class OnlineDecoder:
         except InvalidInputError as exc:  # number the frame in the stream, not the chunk
             frame = None if exc.frame is None else first + exc.frame
             raise InvalidInputError(exc.field, exc.reason, frame) from exc
-        for fc in frames_with_candidates(solution, t, self.weights, first_index=first):
-            self._lattice.add(fc)
-            self._lattice_frame.append(fc.index)
+        block = candidate_arrays(solution, t, self.weights, first_index=first)
+        self._lattice.extend(block)            # one vectorised block, then the recursion
+        self._lattice_frame.extend(block.index.tolist())
         self._n += solution.n
         if solution.n:
             self._last_t = float(t[-1])
-        final = self._finalise(self._n - self.lag)
-        provisional = []
-        if self.lag > 0:
-            slots = self._current()
-            provisional = [Decision(i, slots.get(i, -1), False) for i in range(max(first, self._final_upto), self._n)]
-        return final + provisional
+        return self._decide(self._n - self.lag, first, provisional=self.lag > 0)
 
     def finish(self) -> list[Decision]:
         """Final decisions for every frame not final yet."""
-        return self._finalise(self._n)
+        return self._decide(self._n, self._n, provisional=False)
 
-    def _current(self) -> dict[int, int]:
-        """Best current slot of every not-yet-final frame with candidates."""
-        m = len(self._lattice)
-        first_open = np.searchsorted(self._lattice_frame, self._final_upto)
-        path = self._lattice.best_path(m - int(first_open))
-        return dict(zip(self._lattice_frame[int(first_open):], path))
+    def _open_paths(self) -> tuple[int, np.ndarray]:
+        """Lattice position of the first not-yet-final frame, and the best paths (16, W)
+        of every end state over the W open lattice frames (one vectorised back-trace)."""
+        first_open = bisect_left(self._lattice_frame, self._final_upto)
+        return first_open, self._lattice.trace(len(self._lattice_frame) - first_open)
 
-    def _finalise(self, upto: int) -> list[Decision]:
-        if upto <= self._final_upto:
-            return []
-        slots = self._current()
-        out = []
-        m = len(self._lattice)
-        for i in range(self._final_upto, upto):
-            slot = slots.get(i, -1)
-            if slot >= 0:
-                pos = int(np.searchsorted(self._lattice_frame, i))
-                self._lattice.fix(m - 1 - pos, slot)
-            out.append(Decision(i, slot, True))
-        self._final_upto = upto
-        open_entries = len(self._lattice_frame) - int(np.searchsorted(self._lattice_frame, upto))
-        keep = open_entries + 2
-        if len(self._lattice_frame) > keep:
-            self._lattice.forget(keep)
-            del self._lattice_frame[:-keep]
+    def _decide(self, upto: int, first_new: int, provisional: bool) -> list[Decision]:
+        """Finalise frames [_final_upto, upto), then (if asked) provisional decisions for
+        frames [max(first_new, _final_upto), _n)."""
+        out: list[Decision] = []
+        if upto <= self._final_upto and not provisional:
+            return out
+        first_open, paths = self._open_paths()
+        frames = self._lattice_frame
+        if upto > self._final_upto:
+            best = paths[self._lattice.best_state()].tolist() if paths.shape[1] else []
+            slots = dict(zip(frames[first_open:], best))
+            m = len(frames)
+            for i in range(self._final_upto, upto):
+                slot = slots.get(i, -1)
+                if slot >= 0:
+                    pos = bisect_left(frames, i)
+                    self._lattice.fix(m - 1 - pos, slot, paths)
+                out.append(Decision(i, slot, True))
+            self._final_upto = upto
+            open_entries = len(frames) - bisect_left(frames, upto)
+            keep = open_entries + 2
+            if len(frames) > keep:
+                self._lattice.forget(keep)
+                drop = len(frames) - keep
+                del frames[:drop]
+                first_open -= drop
+                paths = paths[:, max(0, -first_open):] if first_open < 0 else paths
+                first_open = max(first_open, 0)
+        if provisional:
+            # The best state after the fixes (its path is unchanged by them, see Lattice.fix).
+            now = bisect_left(frames, self._final_upto)
+            best = paths[self._lattice.best_state(), now - first_open:].tolist() if paths.shape[1] else []
+            slots = dict(zip(frames[now:], best))
+            out += [Decision(i, slots.get(i, -1), False) for i in range(max(first_new, self._final_upto), self._n)]
         return out
