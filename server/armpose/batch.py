@@ -50,8 +50,8 @@ CHUNK_FRAMES = 8192  # measured best on 2 cores: small enough for cache, large e
 
 
 def _rotate(rotations: np.ndarray, v: tuple, shared: bool) -> tuple:
-    """Apply per-frame rotations (N, 3, 3) to a component triple of (N, K) arrays."""
-    r = rotations[0] if shared else rotations[:, :, :, None]  # scalars, or (N, 1) columns
+    """Apply per-frame rotations (N, 3, 3) to a component triple of (N, ...) arrays."""
+    r = rotations[0] if shared else rotations[:, :, :, None, None]  # scalars, or (N, 1, 1) columns
     return tuple(r[i, 0] * v[0] + r[i, 1] * v[1] + r[i, 2] * v[2] for i in range(3)) if shared else \
         tuple(r[:, i, 0] * v[0] + r[:, i, 1] * v[1] + r[:, i, 2] * v[2] for i in range(3))
 
@@ -98,8 +98,7 @@ def solve_batch(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions = Sol
 def _solve_chunk(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions, default_q3: np.ndarray | None,
                  out: BatchSolution, start: int) -> list[InvalidInputError]:
     """Solve one chunk into frames ``start:start+N`` of ``out``; return its input errors
-    (frame indices of the whole batch). Arrays are kept per component, (N,) per frame or
-    (N, 4) per slot."""
+    (frame indices of the whole batch). Arrays are kept per component."""
     errors = [InvalidInputError(e.field, e.reason, frame=e.frame + start) for e in inp.validate()]
     n = inp.n
     bad = np.zeros(n, bool)
@@ -114,51 +113,50 @@ def _solve_chunk(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions, def
         l1, l2 = np.where(skip, 0.5, l1), np.where(skip, 0.5, l2)
         elbow_px, wrist_px = np.where(skip[:, None], 0.0, elbow_px), np.where(skip[:, None], 0.0, wrist_px)
     camera = inp.camera
+    # Shapes: per frame (N, 1, 1); per elbow root (N, 2, 1); per slot (N, 2, 2), where
+    # slot = 2 · elbow root + wrist root. Broadcasting does the rest, so the shoulder
+    # joints are computed once per elbow root.
+    col = lambda a: a.reshape(n, 1, 1)  # noqa: E731
     d_elbow = camera.pixels_to_rays(elbow_px)
     d_wrist = camera.pixels_to_rays(wrist_px)
-    sx, sy, sz = shoulder[:, 0], shoulder[:, 1], shoulder[:, 2]
+    shoulder3 = tuple(col(shoulder[:, i]) for i in range(3))
+    l1c, l2c = col(l1), col(l2)
     # Noise scales at the shoulder's depth: one pixel is `metres_per_px` metres there.
-    metres_per_px = sz * (2.0 / (camera.fx + camera.fy))
+    metres_per_px = shoulder3[2] * (2.0 / (camera.fx + camera.fy))
     sigma_m = options.pixel_sigma_px * metres_per_px
-    miss_tol = np.maximum(options.miss_tolerance_sigmas * sigma_m, options.double_root_tol_m)[:, None]
+    miss_tol = np.maximum(options.miss_tolerance_sigmas * sigma_m, options.double_root_tol_m)
+    tol = options.double_root_tol_m
 
-    # Elbow roots (N,), then elbow points (N, 2): [near, far].
-    eh = ray_sphere.intersect((d_elbow[:, 0], d_elbow[:, 1], d_elbow[:, 2]), (sx, sy, sz), l1,
-                              options.double_root_tol_m)
-    lam_e = np.array([eh.near, eh.far]).T  # (N, 2); np.array beats np.stack on small batches
-    ex2, ey2, ez2 = lam_e * d_elbow[:, 0:1], lam_e * d_elbow[:, 1:2], lam_e * d_elbow[:, 2:3]
-    # Wrist roots per elbow root (N, 2), then the four slots (N, 4): slot = 2·elbow + wrist.
-    wx, wy, wz = d_wrist[:, 0:1], d_wrist[:, 1:2], d_wrist[:, 2:3]
-    wh = ray_sphere.intersect((wx, wy, wz), (ex2, ey2, ez2), l2[:, None], options.double_root_tol_m)
-    lam_w = _interleave(wh.near, wh.far)
-    wrist_cam = (lam_w * wx, lam_w * wy, lam_w * wz)
-    elbow_cam = tuple(np.repeat(c, 2, axis=1) for c in (ex2, ey2, ez2))
-    wrist_missed = np.repeat(wh.missed, 2, axis=1)
-    wrist_miss = np.repeat(wh.miss_m, 2, axis=1)
-    wrist_valid = _interleave(wh.near_valid, wh.far_valid)
-    elbow_valid = np.repeat(np.array([eh.near_valid, eh.far_valid]).T, 2, axis=1)
-    valid = elbow_valid & wrist_valid & ~(wrist_missed & (wrist_miss > miss_tol))  # SPEC §4.3
-    valid &= ~skip[:, None]
-    elbow_miss = eh.miss_m[:, None]
-    elbow_inc = eh.incidence[:, None]
-    wrist_inc = np.repeat(wh.incidence, 2, axis=1)
+    ray_e = tuple(col(d_elbow[:, i]) for i in range(3))
+    ray_w = tuple(col(d_wrist[:, i]) for i in range(3))
+    eh = ray_sphere.intersect(ray_e, shoulder3, l1c, tol)                       # (N, 1, 1)
+    lam_e = np.concatenate([eh.near, eh.far], axis=1)                           # (N, 2, 1)
+    elbow_cam = tuple(lam_e * r for r in ray_e)
+    wh = ray_sphere.intersect(ray_w, elbow_cam, l2c, tol)                       # (N, 2, 1)
+    lam_w = np.concatenate([wh.near, wh.far], axis=2)                           # (N, 2, 2)
+    wrist_cam = tuple(lam_w * r for r in ray_w)
+    elbow_valid = np.concatenate([eh.near_valid, eh.far_valid], axis=1)
+    wrist_valid = np.concatenate([wh.near_valid, wh.far_valid], axis=2)
+    valid = elbow_valid & wrist_valid & ~(wh.missed & (wh.miss_m > miss_tol))  # SPEC §4.3
+    valid &= ~col(skip)
+    elbow_miss, wrist_miss = eh.miss_m, wh.miss_m
+    elbow_inc, wrist_inc = eh.incidence, wh.incidence
 
     # Segments in camera axes, then in torso and DH base axes.
-    upper = tuple(e - s[:, None] for e, s in zip(elbow_cam, (sx, sy, sz)))
-    fore = tuple(w - e for w, e in zip(wrist_cam, elbow_cam))
+    upper = tuple(e - s for e, s in zip(elbow_cam, shoulder3))                  # (N, 2, 1)
+    fore = tuple(w - e for w, e in zip(wrist_cam, elbow_cam))                   # (N, 2, 2)
     torso_from_cam, base_from_cam = camera_to_arm_rotations(inp, spec)
     shared = bool(np.all(inp.rotation_camera_body == inp.rotation_camera_body[:1]))
     elbow_torso = _rotate(torso_from_cam, upper, shared)
     wrist_torso = tuple(e + f for e, f in zip(elbow_torso, _rotate(torso_from_cam, fore, shared)))
     u = _normalise(_rotate(base_from_cam, upper, shared))
     f = _normalise(_rotate(base_from_cam, fore, shared))  # a Δ<0 fallback changes the length: keep the direction
-    q3_default = None if default_q3 is None else np.asarray(default_q3, dtype=float)[:, None]
+    q3_default = None if default_q3 is None else col(np.asarray(default_q3, dtype=float))
     inv = joint_values(u, f, spec.theta_offset_rad, spec.lower_rad, spec.upper_rad,
                        options.straight_arm_tol_rad, q3_default)
 
-    sigma_seg1 = (options.pixel_sigma_px * metres_per_px / l1)[:, None]
-    sigma_seg2 = (options.pixel_sigma_px * metres_per_px / l2)[:, None]
-    margins = angular_margins(sigma_seg1, sigma_seg2, inv, options.limit_margin_sigmas)
+    margins = angular_margins(options.pixel_sigma_px * metres_per_px / l1c,
+                              options.pixel_sigma_px * metres_per_px / l2c, inv, options.limit_margin_sigmas)
     branch, q, limit_dist, limit_cost, comfort_cost, within = choose_branches(
         inv, spec.lower_rad, spec.upper_rad, spec.comfort_q_rad, margins,
         options.weight_limit, options.weight_comfort)
@@ -167,25 +165,27 @@ def _solve_chunk(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions, def
     plausible = within & ~gross & valid
 
     bits = (
-        (eh.double[:, None], F.ELBOW_DOUBLE_ROOT),
-        (np.repeat(wh.double, 2, axis=1), F.WRIST_DOUBLE_ROOT),
-        (eh.missed[:, None], F.ELBOW_RAY_MISSED),
-        (wrist_missed, F.WRIST_RAY_MISSED),
+        (eh.double, F.ELBOW_DOUBLE_ROOT),
+        (wh.double, F.WRIST_DOUBLE_ROOT),
+        (eh.missed, F.ELBOW_RAY_MISSED),
+        (wh.missed, F.WRIST_RAY_MISSED),
         (inv.straight, F.STRAIGHT_ARM),
         (inv.shoulder_singular, F.SHOULDER_SINGULAR),
         (~within, F.OUTSIDE_LIMITS),
         (gross, F.GROSS_MISS),
         ((elbow_inc < 0.1) | (wrist_inc < 0.1), F.LOW_INCIDENCE),
     )
-    flags = np.zeros((n, SLOTS), np.uint32)
+    flags = np.zeros((n, 2, 2), np.uint32)
     for mask, bit in bits:
         flags |= mask.astype(np.uint32) << np.uint32(int(bit).bit_length() - 1)
     flags *= valid
 
     total = (options.weight_limit * limit_cost + options.weight_comfort * comfort_cost
              + options.weight_geometry * geometry)
-    order = np.argsort(np.where(valid, total, np.inf), axis=1, kind="stable").astype(np.int8)
-    count = valid.sum(axis=1).astype(np.int8)
+    slots = lambda a: a.reshape(n, SLOTS)  # noqa: E731
+    valid4 = slots(valid)
+    order = np.argsort(np.where(valid4, slots(total), np.inf), axis=1, kind="stable").astype(np.int8)
+    count = valid4.sum(axis=1).astype(np.int8)
     order[np.arange(SLOTS)[None, :] >= count[:, None]] = -1
     status = np.full(n, FrameStatus.OK, np.int8)
     status[count == 0] = FrameStatus.NO_CANDIDATE
@@ -196,30 +196,22 @@ def _solve_chunk(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions, def
     keep = valid.astype(float)  # invalid slots hold zeros
     for name, value in (("elbow_in_camera_m", elbow_cam), ("wrist_in_camera_m", wrist_cam),
                         ("elbow_in_torso_m", elbow_torso), ("wrist_in_torso_m", wrist_torso),
-                        ("joint_angles_rad", tuple(q)), ("limit_distance_rad", tuple(limit_dist)),
+                        ("joint_angles_rad", q), ("limit_distance_rad", limit_dist),
                         ("cost", (limit_cost, comfort_cost, geometry, 0.0))):
         dest = getattr(out, name)[rows]
-        for i in range(dest.shape[-1]):
-            np.multiply(value[i] if isinstance(value, tuple) else value[..., i], keep, out=dest[..., i])
+        for i, component in enumerate(value):
+            np.multiply(component, keep, out=dest[..., i].reshape(n, 2, 2))
     for name, value in (("elbow_miss_m", elbow_miss), ("wrist_miss_m", wrist_miss),
                         ("elbow_incidence", elbow_inc), ("wrist_incidence", wrist_inc), ("total_cost", total)):
-        np.multiply(value, keep, out=getattr(out, name)[rows])
-    out.ik_branch[rows] = branch * valid
-    out.flags[rows] = flags
-    out.valid[rows] = valid
-    out.plausible[rows] = plausible
+        np.multiply(value, keep, out=getattr(out, name)[rows].reshape(n, 2, 2))
+    out.ik_branch[rows] = slots(branch * valid)
+    out.flags[rows] = slots(flags)
+    out.valid[rows] = valid4
+    out.plausible[rows] = slots(plausible)
     out.order[rows] = order
     out.count[rows] = count
     out.status[rows] = status
     return errors
-
-
-def _interleave(near: np.ndarray, far: np.ndarray) -> np.ndarray:
-    """(N, 2) near and far wrist roots per elbow root → (N, 4) slots (2·elbow + wrist)."""
-    out = np.empty((near.shape[0], SLOTS), near.dtype)
-    out[:, 0::2] = near
-    out[:, 1::2] = far
-    return out
 
 
 def _normalise(v: tuple) -> tuple:

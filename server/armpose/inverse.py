@@ -57,47 +57,43 @@ def angle_difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 @dataclass
 class InverseResult:
-    """Both values of every joint, per point pair (leading shape S).
+    """Both values of every joint, per point pair.
 
-    Joint and pick axes come first so that per-joint constants broadcast over long,
-    contiguous inner loops (a trailing axis of 4 makes every numpy loop 4 long).
+    Each joint has its own array so that the shoulder joints, which depend on the
+    upper arm only, can be computed once per elbow root and broadcast against the
+    wrist roots (shape S1, e.g. (N, 2, 1), against S, e.g. (N, 2, 2)).
 
     Attributes:
-        values: (2, 4, S...) ``values[p, j]`` is joint j's value for pick p (0 first,
-            1 flipped) [rad], wrapped into ``[lower_j, lower_j + 2π)``.
-        sin_polar: (S...) ``sin θ2 = |u_xy| ≥ 0``.
+        values: four arrays ``(2, S_j...)``; ``values[j][p]`` is joint j's value for
+            pick p (0 first, 1 flipped) [rad], wrapped into ``[lower_j, lower_j + 2π)``.
+        sin_polar: (S1...) ``sin θ2 = |u_xy| ≥ 0``.
         sin_flexion: (S...) ``sin θ4 = |f3_xy| ≥ 0``.
         elbow_flexion_rad: (S...) unsigned θ4 [rad].
         straight: (S...) θ4 below the straight-arm tolerance: θ3 is poorly determined
             (and chosen, not measured, below 1e-9 rad).
-        shoulder_singular: (S...) upper arm along base z: θ1 was chosen, not measured.
+        shoulder_singular: (S1...) upper arm along base z: θ1 was chosen, not measured.
     """
 
-    values: np.ndarray
+    values: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
     sin_polar: np.ndarray
     sin_flexion: np.ndarray
     elbow_flexion_rad: np.ndarray
     straight: np.ndarray
     shoulder_singular: np.ndarray
 
-    def branches(self) -> np.ndarray:
-        """(4 branches, 4 joints, S...) joint values of the four branches."""
-        return self.values.reshape((8,) + self.values.shape[2:])[BRANCH_INDEX]
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """The common (broadcast) shape S of a joint vector's entries."""
+        return np.broadcast_shapes(*(v.shape[1:] for v in self.values))
 
-    def branch(self, index: np.ndarray) -> np.ndarray:
-        """Joint vectors (S..., 4) of the branch chosen per entry (index: (S...) ints)."""
-        index = np.broadcast_to(np.asarray(index), self.values.shape[2:])
-        chosen = np.take_along_axis(self.branches(), index[None, None], axis=0)[0]
-        return np.moveaxis(chosen, 0, -1)
+    def joint(self, j: int, flipped) -> np.ndarray:
+        """Joint j's value where ``flipped`` (bool, broadcastable) picks the flipped one."""
+        return np.where(flipped, self.values[j][1], self.values[j][0])
 
-
-# BRANCH_INDEX[b, j]: index into values.reshape(8, ...) of branch b's joint j (pick · 4 + j).
-BRANCH_INDEX = BRANCH_PICK * 4 + np.arange(4)
-
-
-def per_joint(constants: np.ndarray, ndim: int) -> np.ndarray:
-    """(4,) per-joint constants shaped (4, 1, ...) to broadcast against (4, S...) of ``ndim`` dims."""
-    return np.asarray(constants, dtype=float).reshape((4,) + (1,) * (ndim - 1))
+    def branch(self, index) -> np.ndarray:
+        """Joint vectors (S..., 4) of the branch chosen per entry (index: ints, broadcastable)."""
+        index = np.broadcast_to(np.asarray(index), self.shape)
+        return np.stack([self.joint(j, BRANCH_PICK[index, j]) for j in range(4)], axis=-1)
 
 
 def _components(v):
@@ -107,11 +103,21 @@ def _components(v):
     return v[..., 0], v[..., 1], v[..., 2]
 
 
+def _pair(theta: np.ndarray, flipped: np.ndarray, offset: float, lower: float) -> np.ndarray:
+    """(2, ...) both values of one joint as q = θ − offset, wrapped from ``lower``."""
+    pair = np.empty((2,) + np.shape(theta))
+    pair[0] = theta
+    pair[1] = flipped
+    pair -= offset
+    return wrap(pair, lower)
+
+
 def joint_values(u, f, offset: np.ndarray, lower: np.ndarray, upper: np.ndarray,
                  straight_tol_rad: float = 1e-3, default_q3: np.ndarray | float | None = None) -> InverseResult:
     """Both values of every joint for unit directions ``u``, ``f`` in DH frame 0.
 
-    ``u`` and ``f`` are (..., 3) arrays or tuples of three component arrays.
+    ``u`` and ``f`` are (..., 3) arrays or tuples of three component arrays; their
+    shapes need only broadcast (``u`` may be per elbow, ``f`` per slot).
     ``default_q3`` [rad] replaces θ3 where it is numerically undefined (straight arm to
     1e-9 rad); default: the middle of its range. θ1 is likewise taken at the middle of its
     range when the upper arm lies along base z.
@@ -141,13 +147,8 @@ def joint_values(u, f, offset: np.ndarray, lower: np.ndarray, upper: np.ndarray,
     if undefined.any():
         q3 = 0.5 * (lower[2] + upper[2]) if default_q3 is None else default_q3
         theta3 = np.where(undefined, q3 + offset[2], theta3)
-    shape = np.broadcast_shapes(np.shape(theta1), np.shape(theta3))
-    values = np.empty((2, 4) + shape)
-    values[0] = theta1, theta2, theta3, theta4
-    np.add(values[0, 0::2], np.pi, out=values[1, 0::2])   # θ1 + π, θ3 + π
-    np.negative(values[0, 1::2], out=values[1, 1::2])      # −θ2, −θ4
-    values -= per_joint(offset, values.ndim - 1)
-    values = wrap(values, per_joint(lower, values.ndim - 1))
+    values = (_pair(theta1, theta1 + np.pi, offset[0], lower[0]), _pair(theta2, -theta2, offset[1], lower[1]),
+              _pair(theta3, theta3 + np.pi, offset[2], lower[2]), _pair(theta4, -theta4, offset[3], lower[3]))
     return InverseResult(values=values, sin_polar=s2, sin_flexion=sin4, elbow_flexion_rad=theta4,
                          straight=theta4 < straight_tol_rad, shoulder_singular=singular)
 

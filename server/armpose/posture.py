@@ -48,8 +48,8 @@ def joint_angles(spec: ArmModelSpec, elbow_in_torso_m: np.ndarray, wrist_in_tors
     u = u / np.linalg.norm(u, axis=-1, keepdims=True)
     f = f / np.linalg.norm(f, axis=-1, keepdims=True)
     inv = joint_values(u, f, spec.theta_offset_rad, spec.lower_rad, spec.upper_rad)
-    margins = np.full(4, float(margin_rad))
+    margins = float(margin_rad)
     branch, q, dist, _, _, within = choose_branches(inv, spec.lower_rad, spec.upper_rad, spec.comfort_q_rad,
                                                     margins, 1.0, 1.0)
-    return PostureAngles(q=np.moveaxis(q, 0, -1), ik_branch=branch, limit_distance_rad=np.moveaxis(dist, 0, -1), within_limits=within,
+    return PostureAngles(q=np.stack(q, axis=-1), ik_branch=branch, limit_distance_rad=np.stack(dist, axis=-1), within_limits=within,
                          straight_arm=inv.straight)

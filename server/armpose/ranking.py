@@ -19,16 +19,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from armpose.inverse import BRANCH_INDEX, BRANCH_PICK, InverseResult, angle_difference, limit_distance, per_joint
+from armpose.inverse import BRANCH_PICK, InverseResult, angle_difference, limit_distance
 
 INCIDENCE_WEIGHT = 0.05
 COST_PARTS = ("limit", "comfort", "geometry", "motion")
 _MARGIN_FLOOR = 0.05  # sin θ below which a poorly determined angle's margin stops growing
 
 
-def angular_margins(sigma_seg1_rad, sigma_seg2_rad, inv: InverseResult, sigmas: float) -> np.ndarray:
-    """Soft limit margins (4, S...) of the four joints [rad], from the angular noise of each
-    segment's direction (σ_seg = pixel σ / segment length in pixels).
+def angular_margins(sigma_seg1_rad, sigma_seg2_rad, inv: InverseResult, sigmas: float) -> tuple:
+    """Soft limit margins of the four joints [rad] (arrays broadcastable to the
+    candidates), from the angular noise of each segment's direction (σ_seg = pixel σ /
+    segment length in pixels).
 
     The azimuth θ1 is poorly determined when the upper arm is near base z (÷ sin θ2),
     the humeral rotation θ3 when the arm is nearly straight (÷ sin θ4).
@@ -36,54 +37,48 @@ def angular_margins(sigma_seg1_rad, sigma_seg2_rad, inv: InverseResult, sigmas: 
     m1 = sigmas * np.asarray(sigma_seg1_rad, dtype=float)
     m2 = sigmas * np.asarray(sigma_seg2_rad, dtype=float)
     both = m1 + m2
-    margins = np.empty((4,) + inv.sin_polar.shape)
-    np.divide(m1, np.maximum(inv.sin_polar, _MARGIN_FLOOR), out=margins[0])
-    margins[1] = m1
-    np.divide(both, np.maximum(inv.sin_flexion, _MARGIN_FLOOR), out=margins[2])
-    margins[3] = both
-    return margins
+    return (m1 / np.maximum(inv.sin_polar, _MARGIN_FLOOR), m1,
+            both / np.maximum(inv.sin_flexion, _MARGIN_FLOOR), both)
 
 
 def choose_branches(inv: InverseResult, lower: np.ndarray, upper: np.ndarray, comfort_q: np.ndarray,
                     margins, weight_limit: float, weight_comfort: float):
     """Pick, per candidate, the IK branch with the lowest limit + comfort cost, preferring
-    branches within the soft margins (``margins``: (4, S...), or (4,) for all) [rad].
+    branches within the soft margins (``margins``: four broadcastable arrays, or a
+    scalar for all) [rad].
 
     Returns:
-        branch (S...) int, q (4, S...), limit_dist (4, S...) [rad], limit (S...),
-        comfort (S...), within (S...) bool. Joint-major, like :class:`InverseResult`.
+        branch (S...) int, q (4 joints of S...), limit_dist (4 of S...) [rad], limit (S...),
+        comfort (S...), within (S...) bool. Joint-major: ``q[j]`` is joint j.
     """
-    values = inv.values                                                    # (2, 4, S...)
-    ndim = values.ndim - 1
-    lo, hi = per_joint(lower, ndim), per_joint(upper, ndim)
-    dist = limit_distance(values, lo, hi)
-    comfort_sq = angle_difference(values, per_joint(comfort_q, ndim))
-    comfort_sq *= per_joint(1.0 / (upper - lower), ndim)
-    np.square(comfort_sq, out=comfort_sq)
-    margins = np.asarray(margins, dtype=float)
-    inside = dist <= (margins if margins.ndim == ndim else per_joint(margins, ndim))
-    limits, comforts, withins = [], [], []
-    for pick in BRANCH_PICK:  # sums of views: no (4, 4, S) copies
-        limits.append(dist[pick[0], 0] + dist[pick[1], 1] + dist[pick[2], 2] + dist[pick[3], 3])
-        comforts.append(np.sqrt(0.25 * (comfort_sq[pick[0], 0] + comfort_sq[pick[1], 1]
-                                        + comfort_sq[pick[2], 2] + comfort_sq[pick[3], 3])))
-        withins.append(inside[pick[0], 0] & inside[pick[1], 1] & inside[pick[2], 2] & inside[pick[3], 3])
-    keys = [weight_limit * limit + weight_comfort * comfort + 1e6 * ~within
-            for limit, comfort, within in zip(limits, comforts, withins)]
+    if not isinstance(margins, tuple):  # one margin for every joint
+        margins = (margins,) * 4
+    dist, comfort_sq, inside = [], [], []
+    for j, pair in enumerate(inv.values):
+        d = limit_distance(pair, lower[j], upper[j])
+        c = angle_difference(pair, comfort_q[j])
+        c *= 1.0 / (upper[j] - lower[j])
+        np.square(c, out=c)
+        dist.append(d)
+        comfort_sq.append(c)
+        inside.append(d <= margins[j])
+    keys, limits, comforts, withins = [], [], [], []
+    for pick in BRANCH_PICK:  # broadcasting sums: the shoulder joints enter once per elbow root
+        limit = dist[0][pick[0]] + dist[1][pick[1]] + dist[2][pick[2]] + dist[3][pick[3]]
+        comfort = np.sqrt(0.25 * (comfort_sq[0][pick[0]] + comfort_sq[1][pick[1]]
+                                  + comfort_sq[2][pick[2]] + comfort_sq[3][pick[3]]))
+        within = inside[0][pick[0]] & inside[1][pick[1]] & inside[2][pick[2]] & inside[3][pick[3]]
+        keys.append(weight_limit * limit + weight_comfort * comfort + 1e6 * ~within)
+        limits.append(limit)
+        comforts.append(comfort)
+        withins.append(within)
     branch = _argmin4(keys)
-    # Joint j of the chosen branch is entry BRANCH_INDEX[branch, j] of values.reshape(8, M):
-    # one flat gather (np.take_along_axis costs more in Python than in C on small batches).
-    shape = branch.shape
-    m = branch.size
-    columns = np.arange(m)
-    rows = BRANCH_INDEX[branch.ravel()].T                                  # (4, M)
-    q = values.reshape(8, m)[rows, columns].reshape((4,) + shape)
-    limit_dist = dist.reshape(8, m)[rows, columns].reshape((4,) + shape)
-    limit = limit_dist[0] + limit_dist[1] + limit_dist[2] + limit_dist[3]
-    chosen = branch.ravel(), columns
-    within = np.array(withins).reshape(4, m)[chosen].reshape(shape)
-    comfort = np.array(comforts).reshape(4, m)[chosen].reshape(shape)
-    return branch, q, limit_dist, limit, comfort, within
+    flips = [BRANCH_PICK[branch, j] == 1 for j in range(4)]
+    q = [inv.joint(j, flips[j]) for j in range(4)]
+    limit_dist = [np.where(flips[j], dist[j][1], dist[j][0]) for j in range(4)]
+    chosen = branch.ravel(), np.arange(branch.size)
+    gather = lambda parts: np.array(parts).reshape(4, -1)[chosen].reshape(branch.shape)  # noqa: E731
+    return branch, q, limit_dist, gather(limits), gather(comforts), gather(withins)
 
 
 def _argmin4(keys: list) -> np.ndarray:

@@ -82,7 +82,7 @@ def solve_frame(kinematics: ArmModel, inp: BatchInput, index: int, options: Solv
             values, straight, singular, flexion, sin_polar, sin_flexion = _joint_values_pinocchio(
                 arm, base_joint3, u, f, options)
             one = lambda x: np.array([x], dtype=float)  # noqa: E731
-            inv = InverseResult(values=values.T[..., None], sin_polar=one(sin_polar), sin_flexion=one(sin_flexion),
+            inv = InverseResult(values=tuple(values[j][:, None] for j in range(4)), sin_polar=one(sin_polar), sin_flexion=one(sin_flexion),
                                 elbow_flexion_rad=one(flexion), straight=np.array([straight]),
                                 shoulder_singular=np.array([singular]))
             s1 = options.pixel_sigma_px * metres_per_px / l1
@@ -90,7 +90,8 @@ def solve_frame(kinematics: ArmModel, inp: BatchInput, index: int, options: Solv
             margins = angular_margins(s1, s2, inv, options.limit_margin_sigmas)
             branch, q, dist, limit, comfort, within = choose_branches(
                 inv, arm.lower, arm.upper, spec.comfort_q_rad, margins, options.weight_limit, options.weight_comfort)
-            q = q[:, 0]
+            q = np.array([qj[0] for qj in q])
+            dist = np.array([dj[0] for dj in dist])
             # Pinocchio FK of the chosen angles. A Δ<0 fallback point lies on the ray, short
             # of the sphere (paper §2.5): FK with the segment's actual length reproduces it.
             fk_arm = arm if not (e_missed or w_missed) else kinematics.arm(
@@ -111,7 +112,7 @@ def solve_frame(kinematics: ArmModel, inp: BatchInput, index: int, options: Solv
                 elbow_in_camera_m=cam_from_torso @ elbow_torso + shoulder,
                 wrist_in_camera_m=cam_from_torso @ wrist_torso + shoulder,
                 elbow_in_torso_m=elbow_torso, wrist_in_torso_m=wrist_torso,
-                joint_angles_rad=q, ik_branch=int(branch[0]), limit_distance_rad=dist[:, 0], flags=int(flags),
+                joint_angles_rad=q, ik_branch=int(branch[0]), limit_distance_rad=dist, flags=int(flags),
                 elbow_miss_m=e_miss, wrist_miss_m=w_miss, elbow_incidence=elbow_inc, wrist_incidence=wrist_inc,
                 cost={"limit": float(limit[0]), "comfort": float(comfort[0]), "geometry": geometry, "motion": 0.0,
                       "total": float(total)},
