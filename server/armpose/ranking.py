@@ -62,23 +62,23 @@ def choose_branches(inv: InverseResult, lower: np.ndarray, upper: np.ndarray, co
         dist.append(d)
         comfort_sq.append(c)
         inside.append(d <= margins[j])
-    keys, limits, comforts, withins = [], [], [], []
+    keys, comforts = [], []
     for pick in BRANCH_PICK:  # broadcasting sums: the shoulder joints enter once per elbow root
         limit = dist[0][pick[0]] + dist[1][pick[1]] + dist[2][pick[2]] + dist[3][pick[3]]
         comfort = np.sqrt(0.25 * (comfort_sq[0][pick[0]] + comfort_sq[1][pick[1]]
                                   + comfort_sq[2][pick[2]] + comfort_sq[3][pick[3]]))
         within = inside[0][pick[0]] & inside[1][pick[1]] & inside[2][pick[2]] & inside[3][pick[3]]
         keys.append(weight_limit * limit + weight_comfort * comfort + 1e6 * ~within)
-        limits.append(limit)
         comforts.append(comfort)
-        withins.append(within)
     branch = _argmin4(keys)
     flips = [BRANCH_PICK[branch, j] == 1 for j in range(4)]
     q = [inv.joint(j, flips[j]) for j in range(4)]
     limit_dist = [np.where(flips[j], dist[j][1], dist[j][0]) for j in range(4)]
-    chosen = branch.ravel(), np.arange(branch.size)
-    gather = lambda parts: np.array(parts).reshape(4, -1)[chosen].reshape(branch.shape)  # noqa: E731
-    return branch, q, limit_dist, gather(limits), gather(comforts), gather(withins)
+    # The chosen branch's parts, recomputed from its joints (cheaper than gathering).
+    limit = limit_dist[0] + limit_dist[1] + limit_dist[2] + limit_dist[3]
+    within = (limit_dist[0] <= margins[0]) & (limit_dist[1] <= margins[1]) \
+        & (limit_dist[2] <= margins[2]) & (limit_dist[3] <= margins[3])
+    return branch, q, limit_dist, limit, np.choose(branch, comforts), within
 
 
 def _argmin4(keys: list) -> np.ndarray:
