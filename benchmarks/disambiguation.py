@@ -19,6 +19,12 @@ default seeds 0–99.
 Usage::
 
     python benchmarks/disambiguation.py [--sequences 100] [--frames 100] [--seed 0]
+    python benchmarks/disambiguation.py --speed [--sequences 100] [--frames 100] [--repeats 5]
+
+``--speed`` measures throughput instead, side by side in one run (medians over
+``--repeats``, frames/s over all sequences, one call per sequence): ``solve_batch`` without
+and with covariances, ``decode(..., "viterbi")`` of whole sequences and
+``OnlineDecoder(lag=5)`` pushed chunks of 30 frames.
 """
 
 from __future__ import annotations
@@ -56,6 +62,59 @@ def run(sequences: int, frames: int, seed: int, fps: float, sigmas=SIGMAS) -> di
     return out
 
 
+def speed(sequences: int, frames: int, seed: int, fps: float, repeats: int = 5, sigma: float = 2.0) -> dict:
+    """Median frames/s of the solver (without / with covariances) and of the decoders."""
+    from armpose.batch import solve_batch
+    from armpose.inputs import SolveOptions
+    from armpose.sequence import OnlineDecoder
+    from armpose.synthetic import add_noise, gesture_sequence, random_scene
+
+    spec = load_model()
+    work = []
+    for i in range(sequences):
+        rng = np.random.default_rng(seed + i)
+        scene = random_scene(rng)
+        t, q = gesture_sequence(rng, spec, frames, fps)
+        elbow, wrist = scene.points_in_camera(spec, q)
+        inp = scene.batch_input(add_noise(rng, scene.camera.project(elbow), sigma),
+                                add_noise(rng, scene.camera.project(wrist), sigma))
+        work.append((inp, t))
+    plain, cov = SolveOptions(pixel_sigma_px=sigma), SolveOptions(pixel_sigma_px=sigma, covariance=True)
+    sols = [solve_batch(spec, inp, cov) for inp, _ in work]
+
+    def online(sol, t):
+        dec = OnlineDecoder(spec, "viterbi", lag=5)
+        for a in range(0, sol.n, 30):
+            dec.push(_take(sol, a, a + 30), t[a:a + 30])
+        dec.finish()
+
+    cases = {
+        "solve_batch(covariance=False)": lambda: [solve_batch(spec, inp, plain) for inp, _ in work],
+        "solve_batch(covariance=True)": lambda: [solve_batch(spec, inp, cov) for inp, _ in work],
+        "decode(viterbi), whole sequences": lambda: [decode(spec, s, t, "viterbi") for s, (_, t) in zip(sols, work)],
+        "OnlineDecoder(lag=5), chunks of 30": lambda: [online(s, t) for s, (_, t) in zip(sols, work)],
+    }
+    times = {k: [] for k in cases}
+    for _ in range(repeats):  # interleaved, so that machine noise hits every case alike
+        for k, f in cases.items():
+            t0 = time.perf_counter()
+            f()
+            times[k].append(time.perf_counter() - t0)
+    total = sequences * frames
+    return {k: total / float(np.median(v)) for k, v in times.items()}
+
+
+def _take(sol, lo: int, hi: int):
+    """Frames [lo, hi) of a BatchSolution."""
+    import dataclasses
+
+    out = {}
+    for f in dataclasses.fields(sol):
+        v = getattr(sol, f.name)
+        out[f.name] = v[lo:hi] if isinstance(v, np.ndarray) else ([] if f.name == "errors" else v)
+    return type(sol)(**out)
+
+
 def table(results: dict) -> str:
     head = f"{'σ [px]':>7} | " + " | ".join(f"{m + ' top-1':>14} {'err mm':>7}" for m in METHODS) + f" | {'recall':>6}"
     lines = [head, "-" * len(head)]
@@ -72,8 +131,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0, help="seed of the first sequence (default 0)")
     p.add_argument("--fps", type=float, default=30.0, help="frame rate [Hz] (default 30)")
     p.add_argument("--sigmas", type=str, default=",".join(str(s) for s in SIGMAS), help="comma-separated σ [px]")
+    p.add_argument("--speed", action="store_true", help="measure throughput instead of accuracy")
+    p.add_argument("--repeats", type=int, default=5, help="repeats of each --speed measurement (default 5)")
     args = p.parse_args(argv)
     t0 = time.perf_counter()
+    if args.speed:
+        fps = speed(args.sequences, args.frames, args.seed, args.fps, args.repeats)
+        print(f"{args.sequences} sequences × {args.frames} frames, σ = 2 px, median of {args.repeats}, "
+              f"one call per sequence")
+        for k, v in fps.items():
+            print(f"  {k:<38} {v:>11,.0f} frames/s")
+        extra = fps["solve_batch(covariance=False)"] / fps["solve_batch(covariance=True)"] - 1
+        print(f"  covariance cost / plain solve: {extra:.2f}")
+        return 0
     results = run(args.sequences, args.frames, args.seed, args.fps, [float(s) for s in args.sigmas.split(",")])
     last = args.seed + args.sequences - 1
     print(f"{args.sequences} sequences × {args.frames} frames at {args.fps:g} fps, seeds {args.seed}..{last}")

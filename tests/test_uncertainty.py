@@ -106,3 +106,102 @@ def test_api_fills_covariances_on_request(spec):
     assert sol.elbow_covariance_m2.shape == (1, 4, 3, 3) and sol.wrist_covariance_m2.shape == (1, 4, 3, 3)
     cand = sol.frame(0).best
     assert cand.elbow_covariance_m2.shape == (3, 3) and np.trace(cand.wrist_covariance_m2) > 0
+
+
+# --- Analytic Jacobian (the default) against the finite-difference reference ---------------
+
+def random_frames(spec, seed, n=200, sigma=2.0):
+    from armpose.synthetic import gesture_sequence, random_scene
+    rng = np.random.default_rng(seed)
+    sc = random_scene(rng)
+    _, q = gesture_sequence(rng, spec, n, 30.0)
+    elbow, wrist = sc.points_in_camera(spec, q)
+    return sc, sc.batch_input(add_noise(rng, sc.camera.project(elbow), sigma),
+                              add_noise(rng, sc.camera.project(wrist), sigma))
+
+
+@pytest.mark.parametrize("seed", [11, 12, 13])
+def test_analytic_jacobian_matches_finite_differences(spec, seed):
+    from armpose.uncertainty import analytic_point_jacobians
+    _, inp = random_frames(spec, seed)
+    opts = SolveOptions(pixel_sigma_px=2.0)
+    sol = solve_batch(spec, inp, opts)
+    ref = point_jacobians(spec, inp, opts, sol, step_px=1e-4)   # truncation error ∝ step²
+    got = analytic_point_jacobians(spec, inp, opts, sol)
+    clear = sol.valid & (np.minimum(sol.elbow_incidence, sol.wrist_incidence) > 0.05)
+    assert clear.sum() > 100
+    for r, g in zip(ref, got):
+        assert np.all(np.isfinite(g))
+        rel = np.linalg.norm(g - r, axis=(-2, -1)) / np.maximum(np.linalg.norm(r, axis=(-2, -1)), 1e-300)
+        assert rel[clear].max() < 1e-6, rel[clear].max()
+        assert np.all(g[~sol.valid] == 0)
+    # and the covariances of solve_batch(covariance=True) are the analytic ones
+    full = solve_batch(spec, inp, SolveOptions(pixel_sigma_px=2.0, covariance=True))
+    ce, cw = propagate(spec, inp, opts, sol, method="fd", step_px=1e-4)
+    for a, b in ((full.elbow_covariance_m2, ce), (full.wrist_covariance_m2, cw)):
+        rel = np.linalg.norm(a - b, axis=(-2, -1)) / np.maximum(np.linalg.norm(b, axis=(-2, -1)), 1e-300)
+        assert rel[clear].max() < 2e-6
+
+
+def test_analytic_jacobian_with_distortion(spec):
+    """A distorted camera: the ray's derivative is numerical (cv2.undistortPoints), the rest analytic."""
+    from dataclasses import replace as dc_replace
+
+    from armpose.uncertainty import analytic_point_jacobians
+    sc, _ = random_frames(spec, 21, n=1)
+    cam = Camera(fx=1400, fy=1380, cx=960, cy=540, width=1920, height=1080, skew=2.0,
+                 distortion=(-0.2, 0.05, 0.001, -0.001, 0.0))
+    sc = dc_replace(sc, camera=cam)
+    rng = np.random.default_rng(3)
+    from armpose.synthetic import gesture_sequence
+    _, q = gesture_sequence(rng, spec, 100, 30.0)
+    elbow, wrist = sc.points_in_camera(spec, q)
+    inp = sc.batch_input(cam.project(elbow), cam.project(wrist))
+    opts = SolveOptions(pixel_sigma_px=1.0)
+    sol = solve_batch(spec, inp, opts)
+    ref = point_jacobians(spec, inp, opts, sol, step_px=1e-3)
+    got = analytic_point_jacobians(spec, inp, opts, sol)
+    clear = sol.valid & (np.minimum(sol.elbow_incidence, sol.wrist_incidence) > 0.05)
+    assert clear.sum() > 50
+    for r, g in zip(ref, got):
+        rel = np.linalg.norm(g - r, axis=(-2, -1)) / np.maximum(np.linalg.norm(r, axis=(-2, -1)), 1e-300)
+        assert rel[clear].max() < 1e-4, rel[clear].max()
+
+
+def test_double_root_gives_a_finite_flagged_covariance(spec):
+    """An elbow ray exactly tangent to the upper-arm sphere: the derivative is infinite; the
+    analytic method returns the reference's finite secant there (never NaN), flagged."""
+    from armpose.flags import CandidateFlag
+    from armpose.uncertainty import analytic_point_jacobians
+    sc = scene()
+    s = sc.shoulder_in_camera_m
+    r = sc.upper_arm_m
+    dist = np.linalg.norm(s)
+    axis = s / dist
+    side = np.cross(axis, [0.0, 1.0, 0.0])
+    side /= np.linalg.norm(side)
+    elbow = axis * (dist**2 - r**2) / dist + side * r * np.sqrt(dist**2 - r**2) / dist   # tangent point
+    wrist = elbow + sc.forearm_m * np.array([0.3, 0.9, -0.3]) / np.linalg.norm([0.3, 0.9, -0.3])
+    inp = sc.batch_input(sc.camera.project(elbow[None]), sc.camera.project(wrist[None]))
+    opts = SolveOptions(pixel_sigma_px=1.0)
+    sol = solve_batch(spec, inp, opts)
+    slots = np.flatnonzero(sol.valid[0] & (sol.flags[0] & CandidateFlag.ELBOW_DOUBLE_ROOT).astype(bool))
+    assert slots.size, "the constructed elbow ray is a double root"
+    j_e, j_w = analytic_point_jacobians(spec, inp, opts, sol)
+    assert np.all(np.isfinite(j_e)) and np.all(np.isfinite(j_w))
+    ref_e, _ = point_jacobians(spec, inp, opts, sol)
+    ok = np.isfinite(ref_e[0, slots]).all(axis=(-2, -1))
+    np.testing.assert_array_equal(j_e[0, slots[ok]], ref_e[0, slots[ok]])   # the secant, as documented
+    ce, cw = propagate(spec, inp, opts, sol)
+    assert np.all(np.isfinite(ce)) and np.all(np.isfinite(cw))
+    # far larger than away from tangency (depth is undetermined there)
+    _, _, epx, wpx = posture_pixels(spec, sc, Q_CLEAR)
+    clear_e, _ = propagate(spec, sc.batch_input(epx, wpx), opts)
+    assert np.trace(ce[0, slots[0]]) > 100 * np.trace(clear_e[0, 0])
+
+
+def test_propagate_rejects_unknown_method(spec):
+    sc = scene()
+    _, _, epx, wpx = posture_pixels(spec, sc, Q_CLEAR)
+    with pytest.raises(ValueError):
+        propagate(spec, sc.batch_input(epx, wpx), method="magic")

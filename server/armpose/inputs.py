@@ -35,7 +35,7 @@ class SolveOptions:
         min_confidence: keypoints below this confidence make the frame LOW_CONFIDENCE.
         weight_limit, weight_comfort, weight_geometry: weights of the cost parts.
         covariance: also propagate ``pixel_sigma_px`` to each candidate's 3D covariance
-            (armpose.uncertainty; about 9× the solve time).
+            (armpose.uncertainty: analytic first order, less than one solve's time).
     """
 
     pixel_sigma_px: float = 1.0

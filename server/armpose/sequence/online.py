@@ -101,13 +101,12 @@ class OnlineDecoder:
         if upto > self._final_upto:
             best = paths[self._lattice.best_state()].tolist() if paths.shape[1] else []
             slots = dict(zip(frames[first_open:], best))
-            m = len(frames)
-            for i in range(self._final_upto, upto):
-                slot = slots.get(i, -1)
-                if slot >= 0:
-                    pos = bisect_left(frames, i)
-                    self._lattice.fix(m - 1 - pos, slot, paths)
-                out.append(Decision(i, slot, True))
+            out = [Decision(i, slots.get(i, -1), True) for i in range(self._final_upto, upto)]
+            # Prune to the paths through every newly final slot (Lattice.fix for each of
+            # them in turn; the best path goes through all, so one mask does it).
+            cols = bisect_left(frames, upto) - first_open
+            if cols > 0:
+                self._lattice.restrict((paths[:, :cols] == np.asarray(best[:cols])).all(axis=1))
             self._final_upto = upto
             open_entries = len(frames) - bisect_left(frames, upto)
             keep = open_entries + 2
