@@ -97,7 +97,7 @@ def _child(conn, max_bytes: int) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=100_000, help="frames per SolveBatch call")
-    parser.add_argument("--calls", type=int, default=2000, help="SolveFrame calls for the latency")
+    parser.add_argument("--calls", type=int, default=2000, help="SolveFrame calls for the latency (>= 2000)")
     parser.add_argument("--chunk", type=int, default=256, help="frames per TrackSequence message")
     parser.add_argument("--stream-frames", type=int, default=20_000, help="frames through TrackSequence")
     parser.add_argument("--viterbi-frames", type=int, default=2_000,
@@ -128,22 +128,26 @@ def main() -> None:
                                                 Shoulder("position", position_in_camera_m=scene.shoulder_in_camera_m))],
                            upper_arm_m=scene.upper_arm_m, forearm_m=scene.forearm_m,
                            rotation_camera_body=scene.rotation_camera_body)
-        for _ in range(200):
-            client.solve_frame(camera, elbow_px[0], wrist_px[0], **common)
-        lat, lib = [], []
-        for i in range(args.calls):
-            j = i % 1000
-            s = time.perf_counter()
-            client.solve_frame(camera, elbow_px[j], wrist_px[j], **common)
-            lat.append(time.perf_counter() - s)
-            s = time.perf_counter()
-            arm.solve(req)
-            lib.append(time.perf_counter() - s)
-        p50, p99 = np.percentile(lat, [50, 99]) * 1e3
-        l50, l99 = np.percentile(lib, [50, 99]) * 1e3
-        print(f"SolveFrame unary latency over {args.calls} calls: p50 {p50:.3f} ms, p99 {p99:.3f} ms "
-              f"(in-process ArmPose.solve of one frame: p50 {l50:.3f} ms, p99 {l99:.3f} ms; "
-              f"service/library p50 {p50 / l50:.1f}x)")
+        def timed(fn, calls, warmup=300):
+            for i in range(warmup):
+                fn(i)
+            out = np.empty(calls)
+            for i in range(calls):
+                s = time.perf_counter()
+                fn(i)
+                out[i] = time.perf_counter() - s
+            return np.percentile(out, [50, 99]) * 1e3
+
+        calls = max(args.calls, 2000)
+        p50, p99 = timed(lambda i: client.solve_frame(camera, elbow_px[i % 1000], wrist_px[i % 1000], **common), calls)
+        f50, f99 = timed(lambda i: client.health(), calls)
+        l50, l99 = timed(lambda i: arm.solve(req), calls)
+        print(f"SolveFrame unary latency over {calls} calls (after 300 warm-up calls): p50 {p50:.3f} ms, "
+              f"p99 {p99:.3f} ms")
+        print(f"  gRPC floor (grpc.health.v1 Check, an empty unary on the same server): p50 {f50:.3f} ms, "
+              f"p99 {f99:.3f} ms")
+        print(f"  in-process ArmPose.solve of one frame: p50 {l50:.3f} ms, p99 {l99:.3f} ms; "
+              f"service/library p50 {p50 / l50:.1f}x, service - floor p50 {p50 - f50:.3f} ms")
 
         # 2. batch
         n = args.frames
@@ -153,9 +157,7 @@ def main() -> None:
         print(f"\nSolveBatch, {n} frames per call (in-process solve_arrays: {n / lib_s:,.0f} frames/s)")
         print(f"{'encoding':<8} {'answer':<7} {'req MB':>7} {'ans MB':>7} {'service f/s':>12} {'service/lib':>11} "
               f"{'transport-only f/s':>19}")
-        with grpc.insecure_channel(f"127.0.0.1:{echo_port}", options=chan_opts) as channel:
-            echo_client = ArmPoseClient.__new__(ArmPoseClient)
-            echo_client.timeout_s, echo_client.stub = 600, api_grpc.ArmPoseStub(channel)
+        with ArmPoseClient(f"127.0.0.1:{echo_port}", timeout_s=600, options=chan_opts) as echo_client:
             for packed in (False, True):
                 for best_only in (True, False):
                     sizes = {}

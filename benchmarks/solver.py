@@ -22,6 +22,7 @@ import numpy as np
 from armpose import ArmPose, SolveOptions
 from armpose.batch import solve_batch
 from armpose.reference import solve_frame
+from armpose.runtime import tune_allocator
 from armpose.synthetic import add_noise, random_postures, random_scene
 
 
@@ -58,10 +59,15 @@ def main() -> None:
     solve_batch(solver.spec, inp, options)  # warm-up
     print(f"\n{'path':<34}{'frames':>9}{'threads':>8}{'frames/s':>14}{'µs/frame':>10}")
     results = {}
-    for threads in (1, 2):
-        rate, _ = median_rate(lambda: solve_batch(solver.spec, inp, options, threads=threads), args.frames, args.repeats)
-        results[threads] = rate
-        print(f"{'batch (numpy, vectorised)':<34}{args.frames:>9}{threads:>8}{rate:>14,.0f}{1e6 / rate:>10.2f}")
+    for tuned in (False, True):
+        if tuned:  # as `armpose serve` runs it: glibc keeps the large temporaries (armpose.runtime)
+            tune_allocator()
+        label = "batch, allocator tuned (serve)" if tuned else "batch (numpy, vectorised)"
+        for threads in (1, 2):
+            rate, _ = median_rate(lambda: solve_batch(solver.spec, inp, options, threads=threads), args.frames,
+                                  args.repeats)
+            results[(tuned, threads)] = rate
+            print(f"{label:<34}{args.frames:>9}{threads:>8}{rate:>14,.0f}{1e6 / rate:>10.2f}")
     small = make_input(solver, args.reference_frames, seed=1)
     rate_ref, _ = median_rate(lambda: [solve_frame(solver.kinematics, small, i, options) for i in range(small.n)],
                               small.n, 3)

@@ -89,6 +89,25 @@ def _errors(msgs) -> list[FrameError]:
     return [FrameError(e.frame_index, e.field, e.reason) for e in msgs]
 
 
+_BATCH = {f.name: f.number for f in api.SolveBatchResponse.DESCRIPTOR.fields}
+
+
+def _batch_result(raw: bytes) -> BatchResult:
+    """A SolveBatchResponse read from its wire bytes (arrays are views of ``raw``)."""
+    status, span, errors = np.zeros(0, "<i4"), None, []
+    for number, wire, value in arrays.fields(raw):
+        if wire != 2:
+            continue
+        if number == _BATCH["status"]:
+            status = arrays.from_wire(raw, value, pb.Int32Array)
+        elif number == _BATCH["candidates"]:
+            span = value
+        elif number == _BATCH["errors"]:
+            e = pb.FrameError.FromString(raw[value[0]:value[1]])
+            errors.append(FrameError(e.frame_index, e.field, e.reason))
+    return BatchResult(status=status, candidates=CandidateArrays.from_wire(raw, span), errors=errors)
+
+
 class ArmPoseClient:
     """Connection to an ArmPose server.
 
@@ -113,6 +132,10 @@ class ArmPoseClient:
         self.channel = (grpc.secure_channel(target, credentials, options=opts) if credentials is not None
                         else grpc.insecure_channel(target, options=opts))
         self.stub = api_grpc.ArmPoseStub(self.channel)
+        # SolveBatch answers are read from their wire bytes (zero-copy numpy views).
+        self._solve_batch_raw = self.channel.unary_unary(
+            "/armpose.v1.ArmPose/SolveBatch", request_serializer=api.SolveBatchRequest.SerializeToString,
+            response_deserializer=None)
         self._health = health_pb2_grpc.HealthStub(self.channel)
 
     def close(self) -> None:
@@ -215,9 +238,7 @@ class ArmPoseClient:
                       shoulder_depth_m=shoulder_depth_m, upper_arm_m=upper_arm_m, forearm_m=forearm_m,
                       rotation_camera_body=rotation_camera_body, elbow_confidence=elbow_confidence,
                       wrist_confidence=wrist_confidence)
-        resp = self._call(self.stub.SolveBatch, req, timeout_s)
-        return BatchResult(status=arrays.from_proto(resp.status),
-                           candidates=CandidateArrays.from_proto(resp.candidates), errors=_errors(resp.errors))
+        return _batch_result(self._call(self._solve_batch_raw, req, timeout_s))
 
     def track(self, camera: Camera, chunks: Iterable[FrameChunk | Mapping], *, side: str = "right",
               decoder: str = "viterbi", lag_frames: int | None = None, upper_arm_m: float | None = None,

@@ -176,6 +176,27 @@ class CandidateArrays:
     @classmethod
     def from_proto(cls, m: pb.CandidateArrays) -> "CandidateArrays":
         values = {name: arrays.from_proto(getattr(m, name)) for name in cls.__dataclass_fields__}
+        return cls._finish(values)
+
+    @classmethod
+    def from_wire(cls, buf, span: tuple[int, int] | None) -> "CandidateArrays":
+        """Read a ``CandidateArrays`` straight from wire bytes ``buf[span]`` (raw-bytes
+        arrays become zero-copy views of ``buf``); same result as :meth:`from_proto`."""
+        by_number = {f.number: f for f in pb.CandidateArrays.DESCRIPTOR.fields}
+        values: dict = {}
+        if span is not None:
+            for number, wire, value in arrays.fields(buf, *span):
+                f = by_number.get(number)
+                if f is not None and f.message_type is not None and wire == 2 and f.name in cls.__dataclass_fields__:
+                    values[f.name] = arrays.from_wire(buf, value, getattr(pb, f.message_type.name))
+        empty = {"Float64Array": np.zeros(0, "<f8"), "Int32Array": np.zeros(0, "<i4")}
+        for name in cls.__dataclass_fields__:
+            if name not in values:
+                values[name] = empty[pb.CandidateArrays.DESCRIPTOR.fields_by_name[name].message_type.name]
+        return cls._finish(values)
+
+    @classmethod
+    def _finish(cls, values: dict) -> "CandidateArrays":
         values["plausible"] = values["plausible"].astype(bool)
         for name in ("elbow_covariance_m2", "wrist_covariance_m2"):
             if values[name].size == 0:

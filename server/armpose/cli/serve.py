@@ -47,8 +47,10 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    from armpose.runtime import tune_allocator
     from armpose.service import create_server, stop
 
+    tune_allocator()  # keep the solver's large temporaries in the heap (armpose.runtime)
     logging.basicConfig(level=args.log_level.upper(), format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     server, port = create_server(f"{args.host}:{args.port}", model=args.model, max_workers=args.workers,
                                  max_message_bytes=args.max_message_bytes, max_batch_frames=args.max_batch_frames)

@@ -223,36 +223,53 @@ def ranked_slots(solution: BatchSolution, frames: np.ndarray, k: int,
 
 
 def candidate_arrays(solution: BatchSolution, frames: np.ndarray, slots: np.ndarray) -> dict[str, np.ndarray]:
-    """Gather the candidate arrays of rows ``frames`` (M,) at ``slots`` (M, K), padding zeroed."""
-    pad = slots < 0
-    keep = ~pad
-    any_pad = bool(pad.any())
-    flat = (frames[:, None] * SLOTS + np.where(pad, 0, slots)).ravel()  # rows of the (N·4, ...) views
+    """Gather the candidate arrays of rows ``frames`` (M,) at ``slots`` (M, K), padding zeroed.
 
-    def take(a: np.ndarray) -> np.ndarray:
-        out = np.take(a.reshape(-1, *a.shape[2:]), flat, axis=0).reshape(*slots.shape, *a.shape[2:])
+    One ``np.take`` per field over the flat (N·4, ...) view: only the M·K answered
+    candidates are touched (BEST_ONLY reads a quarter of the solution), and each result
+    already has its wire dtype (``<f8`` or ``<i4``), so encoding it is a single buffer.
+    """
+    slots = np.asarray(slots, dtype=np.int64)
+    pad = slots < 0
+    any_pad = bool(pad.any())
+    flat = (np.asarray(frames, dtype=np.int64)[:, None] * SLOTS + (np.where(pad, 0, slots) if any_pad else slots)
+            ).ravel()  # rows of the (N·4, ...) views
+    shape = slots.shape
+
+    def take(a: np.ndarray, dtype=None) -> np.ndarray:
+        out = np.take(a.reshape(-1, *a.shape[2:]), flat, axis=0)
+        if dtype is not None and out.dtype != dtype:
+            out = out.view(dtype) if out.dtype.itemsize == np.dtype(dtype).itemsize and out.dtype.kind in "iu" \
+                else out.astype(dtype)
+        out = out.reshape(*shape, *a.shape[2:])
         if any_pad:
             out[pad] = 0
         return out
 
-    cost = np.concatenate([solution.cost, solution.total_cost[..., None]], axis=-1)
+    cost = np.empty((flat.size, 5))
+    cost[:, :4] = np.take(solution.cost.reshape(-1, 4), flat, axis=0)
+    cost[:, 4] = np.take(solution.total_cost.reshape(-1), flat)
+    cost = cost.reshape(*shape, 5)
+    if any_pad:
+        cost[pad] = 0
+    i4 = np.dtype("<i4")
     out = {
-        "count": keep.sum(axis=1),
-        "slot": slots,
+        "count": (~pad).sum(axis=1, dtype=i4),
+        "slot": slots.astype(i4),
         "elbow_in_camera_m": take(solution.elbow_in_camera_m),
         "wrist_in_camera_m": take(solution.wrist_in_camera_m),
         "elbow_in_torso_m": take(solution.elbow_in_torso_m),
         "wrist_in_torso_m": take(solution.wrist_in_torso_m),
         "joint_angles_rad": take(solution.joint_angles_rad),
-        "ik_branch": take(solution.ik_branch),
+        "ik_branch": take(solution.ik_branch, i4),
         "limit_distance_rad": take(solution.limit_distance_rad),
-        "flags": take(solution.flags.astype(np.int64)),
+        "flags": take(solution.flags, i4),  # uint32 bits as int32 (as the wire type)
         "elbow_miss_m": take(solution.elbow_miss_m),
         "wrist_miss_m": take(solution.wrist_miss_m),
         "elbow_incidence": take(solution.elbow_incidence),
         "wrist_incidence": take(solution.wrist_incidence),
-        "cost": take(cost),
-        "plausible": take(solution.plausible),
+        "cost": cost,
+        "plausible": take(solution.plausible, i4),
     }
     if solution.elbow_covariance_m2 is not None:
         out["elbow_covariance_m2"] = take(solution.elbow_covariance_m2)
@@ -365,3 +382,170 @@ def merge_errors(solution: BatchSolution, pre: dict[int, InvalidInputError]) -> 
     merged.update(pre)
     solution.status[list(pre)] = FrameStatus.INVALID_INPUT
     return [merged[i] for i in sorted(merged)]
+
+
+# --- hand-built wire bytes (SolveBatch answers with raw-bytes arrays) -------------------
+
+def _varint(n: int) -> bytes:
+    out = bytearray()
+    while n > 0x7F:
+        out.append((n & 0x7F) | 0x80)
+        n >>= 7
+    out.append(n)
+    return bytes(out)
+
+
+class Wire:
+    """A protobuf message written as a list of buffers, joined once when sent.
+
+    Large arrays go in as numpy buffers (no ``tobytes``, no copy into the protobuf
+    arena, no second copy by ``SerializeToString``): the only copy is the final join.
+    Has ``SerializeToString`` and ``ByteSize`` so it stands in for the message it
+    encodes wherever the server serializes an answer. Field numbers come from the
+    message descriptors; the encoding is plain proto3 (defaults omitted, packed
+    ``shape``), so any protobuf parser reads it as the real message.
+    """
+
+    __slots__ = ("parts", "size")
+
+    def __init__(self) -> None:
+        self.parts: list = []
+        self.size = 0
+
+    def _raw(self, buf, nbytes: int) -> None:
+        self.parts.append(buf)
+        self.size += nbytes
+
+    def varint(self, number: int, value: int) -> None:
+        """A uint32/uint64 field (omitted when 0, as proto3 does)."""
+        if value:
+            b = _varint(number << 3) + _varint(int(value))
+            self._raw(b, len(b))
+
+    def bytes_(self, number: int, buf, nbytes: int) -> None:
+        """A bytes field from any contiguous buffer (omitted when empty)."""
+        if nbytes:
+            head = _varint(number << 3 | 2) + _varint(nbytes)
+            self._raw(head, len(head))
+            self._raw(buf, nbytes)
+
+    def message(self, number: int, sub: "Wire") -> None:
+        """A sub-message field (always written, even when empty)."""
+        head = _varint(number << 3 | 2) + _varint(sub.size)
+        self._raw(head, len(head))
+        self.parts.extend(sub.parts)
+        self.size += sub.size
+
+    def serialized(self, number: int, msg) -> None:
+        """A sub-message field from a protobuf message."""
+        b = msg.SerializeToString()
+        head = _varint(number << 3 | 2) + _varint(len(b))
+        self._raw(head + b, len(head) + len(b))
+
+    def SerializeToString(self) -> bytes:  # noqa: N802 - the protobuf name
+        return b"".join(self.parts)
+
+    def ByteSize(self) -> int:  # noqa: N802
+        return self.size
+
+
+def array_wire(arr: np.ndarray, dtype: str) -> Wire:
+    """A Float64Array (``<f8``) / Int32Array (``<i4``) with ``data`` bytes, as :class:`Wire`."""
+    a = np.ascontiguousarray(arr, dtype=dtype)
+    w = Wire()
+    if a.ndim:
+        packed = b"".join(_varint(int(d)) for d in a.shape)
+        w.bytes_(1, packed, len(packed))  # shape: packed repeated uint32
+    w.bytes_(2, a, a.nbytes)               # data
+    return w
+
+
+_CANDIDATE_FIELDS = {f.name: (f.number, "<f8" if f.message_type.name == "Float64Array" else "<i4")
+                     for f in pb.CandidateArrays.DESCRIPTOR.fields if f.message_type is not None}
+_K_FIELD = pb.CandidateArrays.DESCRIPTOR.fields_by_name["candidates_per_frame"].number
+
+
+def candidate_arrays_wire(arrays: dict[str, np.ndarray], k: int) -> Wire:
+    """A ``CandidateArrays`` (raw-bytes arrays) as :class:`Wire`, same content as
+    :func:`fill_candidate_arrays` with ``packed=False``."""
+    w = Wire()
+    w.varint(_K_FIELD, k)
+    for name, arr in arrays.items():
+        number, dtype = _CANDIDATE_FIELDS[name]
+        w.message(number, array_wire(arr, dtype))
+    return w
+
+
+# --- SolveFrame without per-frame dataclasses ------------------------------------------
+
+def frame_input(req, camera: Camera, side: str, upper_arm_m: float, forearm_m: float,
+                rotation: np.ndarray | None):
+    """The one-frame :class:`armpose.BatchInput` of a ``SolveFrameRequest`` built directly
+    from the message, or None when a value is not finite or the depth is bad (the caller
+    then takes the ``SolveRequest`` path, which names the bad field exactly as before).
+    Raises like :func:`frame_from_proto` for missing fields."""
+    from armpose.inputs import BatchInput, shoulder_from_depth
+
+    for name in ("elbow", "wrist"):
+        if not req.HasField(name):
+            raise InvalidInputError(name, "required")
+    sh = req.shoulder
+    mode = sh.WhichOneof("mode")
+    e, w = req.elbow, req.wrist
+    values = [e.u_px, e.v_px, w.u_px, w.v_px]
+    if mode == "position_in_camera_m":
+        p = sh.position_in_camera_m
+        values += [p.x, p.y, p.z]
+    elif mode == "depth":
+        d = sh.depth
+        values += [d.u_px, d.v_px]
+        depth = d.depth_m
+        if not (math.isfinite(depth) and depth > 0):
+            return None
+    elif mode == "scale_free":
+        values += [sh.scale_free.u_px, sh.scale_free.v_px]
+        depth = 1.0
+    else:
+        raise InvalidInputError("shoulder", "required: set one of position_in_camera_m, depth, scale_free")
+    if not all(map(math.isfinite, values)):
+        return None
+    if mode == "position_in_camera_m":
+        shoulder = np.array([values[4:7]])
+    else:
+        shoulder = shoulder_from_depth(camera, np.array([values[4:6]]), depth)
+    rot = FACING_CAMERA if rotation is None else rotation
+    return BatchInput(
+        camera=camera, elbow_px=np.array([values[0:2]]), wrist_px=np.array([values[2:4]]),
+        shoulder_in_camera_m=shoulder, upper_arm_m=np.array([float(upper_arm_m)]),
+        forearm_m=np.array([float(forearm_m)]), rotation_camera_body=np.array(rot, dtype=float)[None],
+        elbow_confidence=np.array([e.confidence if e.HasField("confidence") else 1.0]),
+        wrist_confidence=np.array([w.confidence if w.HasField("confidence") else 1.0]),
+        side=side)
+
+
+_ROOT_PAIRS = [(ROOTS[n], ROOTS[m]) for n, m in (("near", "near"), ("near", "far"), ("far", "near"), ("far", "far"))]
+
+
+def solution_candidate_to_proto(solution: BatchSolution, i: int, k: int, msg) -> None:
+    """Fill a ``Candidate`` from slot ``k`` of frame ``i`` of a solution (the fields of
+    :func:`candidate_to_proto`, read straight from the arrays)."""
+    msg.slot = k
+    msg.elbow_root, msg.wrist_root = _ROOT_PAIRS[k]
+    for name in ("elbow_in_camera_m", "wrist_in_camera_m", "elbow_in_torso_m", "wrist_in_torso_m"):
+        v = getattr(msg, name)
+        v.x, v.y, v.z = getattr(solution, name)[i, k].tolist()
+    msg.joint_angles_rad[:] = solution.joint_angles_rad[i, k].tolist()
+    msg.ik_branch = int(solution.ik_branch[i, k])
+    msg.limit_distance_rad[:] = solution.limit_distance_rad[i, k].tolist()
+    msg.flags = int(solution.flags[i, k])
+    msg.elbow_miss_m, msg.wrist_miss_m = float(solution.elbow_miss_m[i, k]), float(solution.wrist_miss_m[i, k])
+    msg.elbow_incidence = float(solution.elbow_incidence[i, k])
+    msg.wrist_incidence = float(solution.wrist_incidence[i, k])
+    c = msg.cost
+    c.limit, c.comfort, c.geometry, c.motion = solution.cost[i, k].tolist()
+    c.total = float(solution.total_cost[i, k])
+    msg.plausible = bool(solution.plausible[i, k])
+    if solution.elbow_covariance_m2 is not None:
+        msg.elbow_covariance_m2[:] = solution.elbow_covariance_m2[i, k].ravel().tolist()
+    if solution.wrist_covariance_m2 is not None:
+        msg.wrist_covariance_m2[:] = solution.wrist_covariance_m2[i, k].ravel().tolist()

@@ -20,7 +20,6 @@ from armpose.api import ArmPose
 from armpose.model.spec import ArmModelSpec
 from armpose.service.servicer import ArmPoseServicer, ServiceLimits
 from armpose_proto.v1 import armpose_service_pb2 as api_pb
-from armpose_proto.v1 import armpose_service_pb2_grpc as api_grpc
 
 SERVICE_NAME = api_pb.DESCRIPTOR.services_by_name["ArmPose"].full_name  # "armpose.v1.ArmPose"
 DEFAULT_ADDRESS = "127.0.0.1:50051"
@@ -54,7 +53,7 @@ def create_server(address: str = "127.0.0.1:0", model: str | Path | ArmModelSpec
                ("grpc.so_reuseport", 0)]
     server = grpc.server(futures.ThreadPoolExecutor(max_workers=max_workers, thread_name_prefix="armpose-rpc"),
                          options=options)
-    api_grpc.add_ArmPoseServicer_to_server(ArmPoseServicer(arm, limits), server)
+    add_servicer(ArmPoseServicer(arm, limits), server)
     health_servicer = health.HealthServicer()
     health_pb2_grpc.add_HealthServicer_to_server(health_servicer, server)
     reflection.enable_server_reflection((SERVICE_NAME, health.SERVICE_NAME, reflection.SERVICE_NAME), server)
@@ -67,6 +66,28 @@ def create_server(address: str = "127.0.0.1:0", model: str | Path | ArmModelSpec
         for name in ("", SERVICE_NAME):
             health_servicer.set(name, health_pb2.HealthCheckResponse.SERVING)
     return server, port
+
+
+def _serialize(response) -> bytes:
+    # A protobuf message, or a convert.Wire (an answer already laid out as wire bytes).
+    return response.SerializeToString()
+
+
+def add_servicer(servicer: ArmPoseServicer, server: grpc.Server) -> None:
+    """Register ``servicer`` as ``armpose.v1.ArmPose`` (as the generated
+    ``add_ArmPoseServicer_to_server`` does, but with a serializer that also takes the
+    pre-encoded answers of SolveBatch)."""
+    handlers = {}
+    for method in api_pb.DESCRIPTOR.services_by_name["ArmPose"].methods:
+        request_type = getattr(api_pb, method.input_type.name)
+        kind = {(False, False): grpc.unary_unary_rpc_method_handler,
+                (False, True): grpc.unary_stream_rpc_method_handler,
+                (True, False): grpc.stream_unary_rpc_method_handler,
+                (True, True): grpc.stream_stream_rpc_method_handler}[(method.client_streaming, method.server_streaming)]
+        handlers[method.name] = kind(getattr(servicer, method.name), request_deserializer=request_type.FromString,
+                                     response_serializer=_serialize)
+    server.add_generic_rpc_handlers((grpc.method_handlers_generic_handler(SERVICE_NAME, handlers),))
+    server.add_registered_method_handlers(SERVICE_NAME, handlers)
 
 
 def stop(server: grpc.Server, grace_s: float = 5.0) -> None:

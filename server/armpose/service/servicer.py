@@ -30,6 +30,8 @@ from armpose_proto.v1 import model_pb2
 from armpose_proto.v1 import types_pb2 as pb
 
 
+_BATCH_FIELDS = {f.name: f.number for f in api_pb.SolveBatchResponse.DESCRIPTOR.fields}
+
 
 @dataclass(frozen=True)
 class ServiceLimits:
@@ -51,6 +53,9 @@ class ArmPoseServicer(api_grpc.ArmPoseServicer):
         self.arm = arm or ArmPose()
         self.limits = limits
         self._model = _model_response(self.arm)
+        self._cameras: dict = {}
+        self._option_cache: dict = {}
+        self._rotations: dict = {}
 
     # --- model ---------------------------------------------------------------------
 
@@ -94,21 +99,31 @@ class ArmPoseServicer(api_grpc.ArmPoseServicer):
         call.frames = 1
         camera = self._camera(request)
         mode = request.shoulder.WhichOneof("mode")
-        solve_request = SolveRequest(
-            camera=camera, frames=[cv.frame_from_proto(request)], side=cv.side_from_proto(request.side),
-            upper_arm_m=cv.optional_length(request, "upper_arm_m"),
-            forearm_m=cv.optional_length(request, "forearm_m"),
-            rotation_camera_body=cv.rotation_from_proto(request.rotation_camera_body, "rotation_camera_body"),
-            options=cv.options_from_proto(request.options))
-        solution = self.arm.solve_batch(solve_request)
+        # Same checks, in the same order, as building a SolveRequest (frame, side,
+        # lengths, rotation, options), but the one frame goes straight into solver arrays.
+        if not (request.HasField("elbow") and request.HasField("wrist") and mode):
+            cv.frame_from_proto(request)  # raises naming the missing field
+        side = cv.side_from_proto(request.side)
+        l1 = cv.optional_length(request, "upper_arm_m")
+        l2 = cv.optional_length(request, "forearm_m")
+        rot = self._rotation(request.rotation_camera_body, "rotation_camera_body")
+        options = self._options(request.options, "options")
+        spec = self.arm.spec
+        inp = cv.frame_input(request, camera, side, spec.upper_arm_m if l1 is None else l1,
+                             spec.forearm_m if l2 is None else l2, rot)
+        if inp is None:  # a non-finite value or a bad depth: the reference path names it
+            solution = self.arm.solve_batch(SolveRequest(
+                camera=camera, frames=[cv.frame_from_proto(request)], side=side, upper_arm_m=l1, forearm_m=l2,
+                rotation_camera_body=rot, options=options))
+        else:
+            solution = self.arm.solve_arrays(inp, options)
         if solution.errors:
             err = solution.errors[0]
             raise InvalidInputError(cv.frame_field(err.field, mode), err.reason)
-        frame = solution.frame(0)
         k = 1 if request.selection == pb.CANDIDATE_SELECTION_BEST_ONLY else 4
-        resp = api_pb.SolveFrameResponse(status=int(frame.status) + 1)
-        for cand in frame.candidates[:k]:
-            cv.candidate_to_proto(cand, resp.candidates.add())
+        resp = api_pb.SolveFrameResponse(status=int(solution.status[0]) + 1)
+        for slot in solution.order[0, :min(int(solution.count[0]), k)].tolist():
+            cv.solution_candidate_to_proto(solution, 0, slot, resp.candidates.add())
         return resp
 
     @unary
@@ -117,28 +132,70 @@ class ArmPoseServicer(api_grpc.ArmPoseServicer):
         call.frames = n
         k = self._check_size(n, request.selection)
         camera = self._camera(request)
-        options = cv.options_from_proto(request.options)
+        options = self._options(request.options, "options")
         side = cv.side_from_proto(request.side)
         l1 = cv.optional_length(request, "upper_arm_m")
         l2 = cv.optional_length(request, "forearm_m")
-        rot = cv.rotation_from_proto(request.rotation_camera_body, "rotation_camera_body")
+        rot = self._rotation(request.rotation_camera_body, "rotation_camera_body")
         call.check_deadline()
         solution, errors, names = self._solve_arrays(request.frames, camera, side, options, n, l1, l2, rot)
         call.check_deadline()
-        packed = request.response_encoding == pb.ARRAY_ENCODING_PACKED
-        resp = api_pb.SolveBatchResponse(frame_count=n)
-        cv.write_array(resp.status, cv.status_to_proto(solution.status), packed)
         rows = np.arange(n)
         arrays = cv.candidate_arrays(solution, rows, cv.ranked_slots(solution, rows, k))
-        cv.fill_candidate_arrays(resp.candidates, arrays, k, packed)
+        status = cv.status_to_proto(solution.status)
+        if request.response_encoding == pb.ARRAY_ENCODING_PACKED:
+            resp = api_pb.SolveBatchResponse(frame_count=n)
+            cv.write_array(resp.status, status, True)
+            cv.fill_candidate_arrays(resp.candidates, arrays, k, True)
+            for err in errors:
+                cv.error_to_proto(err, resp.errors.add(), names)
+            return resp
+        # Raw bytes: the answer is written as wire bytes around the gathered arrays
+        # (one copy when sent instead of tobytes + protobuf arena + SerializeToString).
+        wire = cv.Wire()
+        wire.varint(_BATCH_FIELDS["frame_count"], n)
+        wire.message(_BATCH_FIELDS["status"], cv.array_wire(status, "<i4"))
+        wire.message(_BATCH_FIELDS["candidates"], cv.candidate_arrays_wire(arrays, k))
         for err in errors:
-            cv.error_to_proto(err, resp.errors.add(), names)
-        return resp
+            msg = pb.FrameError()
+            cv.error_to_proto(err, msg, names)
+            wire.serialized(_BATCH_FIELDS["errors"], msg)
+        return wire
+
+    # Request parts that repeat from call to call (the camera, the options, the
+    # rotation) are converted and validated once per distinct value: the core types
+    # are immutable, and a bad value is never cached (it raises).
+    _CACHE_SIZE = 256
+
+    def _cached(self, cache: dict, key, make):
+        value = cache.get(key)
+        if value is None:
+            value = make()
+            if len(cache) >= self._CACHE_SIZE:
+                cache.clear()
+            cache[key] = value
+        return value
 
     def _camera(self, request):
         if not request.HasField("camera"):
             raise InvalidInputError("camera", "required")
-        return cv.camera_from_proto(request.camera)
+        msg = request.camera
+        return self._cached(self._cameras, msg.SerializeToString(deterministic=True),
+                            lambda: cv.camera_from_proto(msg))
+
+    def _options(self, msg, field: str):
+        return self._cached(self._option_cache, (field, msg.SerializeToString(deterministic=True)),
+                            lambda: cv.options_from_proto(msg, field))
+
+    def _rotation(self, msg, field: str):
+        if not len(msg.row_major):
+            return None
+        def make():
+            rot = cv.rotation_from_proto(msg, field)
+            rot.flags.writeable = False  # shared between calls
+            return rot
+
+        return self._cached(self._rotations, (field, tuple(msg.row_major)), make)
 
     def _check_size(self, n: int, selection: int) -> int:
         """K for ``selection``; raise when N frames or their answer exceed the limits."""
