@@ -29,7 +29,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from armpose.errors import InvalidInputError
-from armpose.inverse import angle_difference, joint_values
+from armpose.inverse import joint_values
+from armpose.posture import joint_angles
 from armpose.model.kinematics import ArmModel
 from armpose.model.spec import ArmModelSpec
 from armpose.sequence.joint_space import unwrap_branches
@@ -152,15 +153,10 @@ def _joint_from_points(spec: ArmModelSpec, elbow: np.ndarray, wrist: np.ndarray,
         if bad.size:
             raise InvalidInputError(name, "segment has zero length", frame=int(bad[0]))
     inv = joint_values(upper / nu[:, None], fore / nf[:, None], spec.theta_offset_rad, spec.lower_rad, spec.upper_rad)
-    n = elbow.shape[0]
-    branches = np.stack([inv.branch(np.full(n, b)) for b in range(4)], axis=1)      # (T, 4 br, 4)
-    # Frame 0 takes the branch within (or nearest) the limits, then the most comfortable.
-    lower, upper = spec.lower_rad, spec.upper_rad
-    wrapped = np.mod(branches[0] - lower, 2 * np.pi) + lower
-    outside = np.maximum(np.minimum(wrapped - upper, lower + 2 * np.pi - wrapped), 0.0).sum(-1)
-    comfort = (angle_difference(branches[0], spec.comfort_q_rad) ** 2).sum(-1)
-    first = int(np.argmin(10.0 * outside + comfort))
-    q = branches[:, first].copy()
+    # Frame 0 takes the branch the ranking would (within or nearest the limits, then the
+    # most comfortable); later frames follow it continuously.
+    first = int(joint_angles(spec, elbow[:1], wrist[:1]).ik_branch[0])
+    q = inv.branch(np.full(elbow.shape[0], first))
     return unwrap_branches(q, spec.theta_offset_rad)
 
 
