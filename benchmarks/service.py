@@ -23,6 +23,7 @@ import numpy as np
 
 from armpose import ArmPose, Frame, Shoulder, SolveOptions, SolveRequest
 from armpose.model.spec import load_model
+from armpose.runtime import tune_allocator
 from armpose.service import create_server, stop
 from armpose.sequence import OnlineDecoder
 from armpose.synthetic import add_noise, gesture_sequence, random_scene
@@ -87,6 +88,7 @@ def _servers(max_bytes: int):
 
 
 def _child(conn, max_bytes: int) -> None:
+    tune_allocator()  # as `armpose serve` does (armpose.runtime)
     real, port, echo, echo_port = _servers(max_bytes)
     conn.send((port, echo_port))
     conn.recv()
