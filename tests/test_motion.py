@@ -131,3 +131,23 @@ def test_cli_check_motion(spec, tmp_path, capsys):
     assert main(["check-motion", str(bad)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "q_rad" in err[0], err
+
+
+def test_cli_plot_writes_a_png(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    from armpose.model.spec import load_model
+
+    spec = load_model()
+    t = np.arange(60) / 30
+    q = spec.comfort_q_rad + np.outer(np.sin(2 * np.pi * t), [0.2, 0.2, 0.3, 0.3])
+    src = tmp_path / "motion.json"
+    src.write_text(json.dumps({"timestamps_s": t.tolist(), "q_rad": q.tolist()}))
+    png = tmp_path / "motion.png"
+    out = subprocess.run([sys.executable, "-m", "armpose.cli", "check-motion", str(src), "--plot", str(png),
+                          "--indent", "0"], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert json.loads(out.stdout)["violations"] == []

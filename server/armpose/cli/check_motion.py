@@ -34,6 +34,7 @@ def register(sub) -> None:
     p.add_argument("--model", help="model file (default: embedded human-arm model)")
     p.add_argument("--indent", type=int, default=2, help="JSON indentation (0: one line)")
     p.add_argument("--fail-on-violation", action="store_true", help="exit 1 when a limit is exceeded")
+    p.add_argument("--plot", metavar="PNG", help="also draw velocities and accelerations against the limits")
     p.set_defaults(run=run)
 
 
@@ -59,6 +60,10 @@ def run(args) -> int:
         if exc.field == "q":  # the JSON calls it q_rad
             raise InvalidInputError("q_rad", exc.reason, exc.frame) from exc
         raise
+    if args.plot:
+        from armpose.motion_plot import plot_motion
+
+        plot_motion(load_model(args.model), doc["timestamps_s"], report, args.plot)
     json.dump(report.to_dict(), sys.stdout, indent=args.indent or None)
     sys.stdout.write("\n")
     return 1 if (args.fail_on_violation and report.violations) else 0
