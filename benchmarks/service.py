@@ -30,7 +30,6 @@ from armpose.synthetic import add_noise, gesture_sequence, random_scene
 from armpose_client import ArmPoseClient, Camera
 from armpose_client.client import _frames_proto
 from armpose_proto.v1 import armpose_service_pb2 as api
-from armpose_proto.v1 import armpose_service_pb2_grpc as api_grpc
 
 
 def _data(n: int, seed: int = 0):

@@ -96,7 +96,7 @@ class BatchInput:
               rotation_camera_body=None, elbow_confidence=None, wrist_confidence=None,
               side: str = "right") -> "BatchInput":
         """Broadcast per-batch values to per-frame arrays and check shapes (raises)."""
-        elbow_px = _array(elbow_px, "elbow_px", (None, 2))
+        elbow_px = shaped_array(elbow_px, "elbow_px", (None, 2))
         n = elbow_px.shape[0]
         if side not in SIDES:
             raise InvalidInputError("side", f"must be 'right' or 'left', got {side!r}")
@@ -104,7 +104,7 @@ class BatchInput:
         return cls(
             camera=camera,
             elbow_px=elbow_px,
-            wrist_px=_array(wrist_px, "wrist_px", (n, 2)),
+            wrist_px=shaped_array(wrist_px, "wrist_px", (n, 2)),
             shoulder_in_camera_m=_broadcast(shoulder_in_camera_m, "shoulder_in_camera_m", (n, 3)),
             upper_arm_m=_broadcast(upper_arm_m, "upper_arm_m", (n,)),
             forearm_m=_broadcast(forearm_m, "forearm_m", (n,)),
@@ -191,13 +191,16 @@ def shoulder_from_depth(camera: Camera, shoulder_px, depth_m) -> np.ndarray:
     return camera.pixels_to_rays(px) * depth[:, None]
 
 
-def _array(value, name: str, shape: tuple) -> np.ndarray:
+def shaped_array(value, name: str, shape: tuple, free_dim: str = "N") -> np.ndarray:
+    """``value`` as float64 of ``shape`` (``None`` = any length, shown as ``free_dim``);
+    raises :class:`InvalidInputError` naming ``name`` otherwise."""
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
         raise InvalidInputError(name, f"must be numbers: {exc}") from exc
     if arr.ndim != len(shape) or any(want is not None and got != want for got, want in zip(arr.shape, shape)):
-        raise InvalidInputError(name, f"must have shape {tuple('N' if s is None else s for s in shape)}, got {arr.shape}")
+        want = tuple(free_dim if s is None else s for s in shape)
+        raise InvalidInputError(name, f"must have shape {want}, got {arr.shape}")
     return arr
 
 

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from armpose.errors import InvalidInputError
+from armpose.inputs import shaped_array
 from armpose.inverse import joint_values
 from armpose.posture import joint_angles
 from armpose.model.kinematics import ArmModel
@@ -129,13 +130,7 @@ def smooth(f: np.ndarray, window: int) -> np.ndarray:
 
 
 def _checked(value, name: str, shape: tuple) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(name, f"must be numbers: {exc}") from exc
-    if arr.ndim != len(shape) or any(w is not None and g != w for g, w in zip(arr.shape, shape)):
-        want = tuple("T" if s is None else s for s in shape)
-        raise InvalidInputError(name, f"must have shape {want}, got {arr.shape}")
+    arr = shaped_array(value, name, shape, free_dim="T")
     bad = np.flatnonzero(~np.isfinite(arr.reshape(arr.shape[0], -1)).all(axis=1)) if arr.size else []
     if len(bad):
         raise InvalidInputError(name, "must be finite (got NaN or inf)", frame=int(bad[0]))
