@@ -38,14 +38,15 @@ from tqdm import tqdm
 
 from armpose.model.spec import load_model
 from armpose.sequence import decode
-from armpose.sequence.evaluation import gesture_recording, score
+from armpose.sequence.evaluation import gesture_recording, score, wrong_runs
 
 METHODS = ("single", "greedy", "viterbi")
 SIGMAS = (0.0, 1.0, 2.0, 5.0, 10.0)
 
 
 def run(sequences: int, frames: int, seed: int, fps: float, sigmas=SIGMAS) -> dict:
-    """Metrics {σ: {method: {top1, recall, error_mm}}}, frame-weighted."""
+    """Metrics {σ: {method: {top1, recall, error_mm, runs_*}}}, frame-weighted (runs_*: see
+    armpose.sequence.evaluation.wrong_runs)."""
     spec = load_model()
     out = {}
     bar = tqdm(total=len(sigmas) * sequences, desc="sequences", unit="seq", file=sys.stderr)
@@ -54,10 +55,11 @@ def run(sequences: int, frames: int, seed: int, fps: float, sigmas=SIGMAS) -> di
         for i in range(sequences):
             rec = gesture_recording(spec, seed + i, n_frames=frames, fps=fps, sigma_px=sigma)
             for m in METHODS:
-                acc[m].append(score(rec, decode(spec, rec.solution, rec.timestamps_s, m)))
+                slots = decode(spec, rec.solution, rec.timestamps_s, m)
+                acc[m].append(score(rec, slots) | wrong_runs(rec, slots))
             bar.update()
         out[sigma] = {m: {k: float(np.average([r[k] for r in v], weights=[r["frames"] for r in v]))
-                          for k in ("top1", "recall", "error_mm")} for m, v in acc.items()}
+                          for k in v[0] if k != "frames"} for m, v in acc.items()}
     bar.close()
     return out
 
@@ -124,6 +126,17 @@ def table(results: dict) -> str:
     return "\n".join(lines)
 
 
+def runs_table(results: dict) -> str:
+    """Where the misses are: % of frames wrong in runs of 1–2, 3–9, ≥ 10 consecutive frames."""
+    keys = ("runs_1_2", "runs_3_9", "runs_10_")
+    head = f"{'σ [px]':>7} | " + " | ".join(f"{m + ' 1-2/3-9/10+':>24}" for m in METHODS)
+    lines = ["misses by run length (% of frames wrong in runs of 1-2, 3-9, >= 10 frames):", head, "-" * len(head)]
+    for sigma, res in results.items():
+        cells = " | ".join(f"{'/'.join(f'{100 * res[m][k]:.1f}' for k in keys):>24}" for m in METHODS)
+        lines.append(f"{sigma:7.1f} | {cells}")
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--sequences", type=int, default=100, help="sequences per σ (default 100)")
@@ -148,6 +161,7 @@ def main(argv: list[str] | None = None) -> int:
     last = args.seed + args.sequences - 1
     print(f"{args.sequences} sequences × {args.frames} frames at {args.fps:g} fps, seeds {args.seed}..{last}")
     print(table(results))
+    print(runs_table(results))
     print(f"({time.perf_counter() - t0:.0f} s)")
     return 0
 

@@ -1,10 +1,11 @@
 """Batch solver throughput vs the per-frame Pinocchio path, measured side by side.
 
 Prints frames/s of the full pipeline (ray–sphere solve + IK of all branches + limits +
-ranking) for the vectorised path at several batch sizes and thread counts, the per-frame
-reference path, their ratio, and where the batch path's time goes (cProfile, by stage).
+ranking) for the batch path (numpy preparation + the numba kernel) at two thread counts,
+the latency of a single-frame call, the per-frame reference path, their ratio, and where
+the batch path's time goes (cProfile, by stage).
 
-    python benchmarks/solver.py [--frames 200000] [--repeats 5]
+    python benchmarks/solver.py [--frames 200000] [--repeats 5] [--single-calls 2000]
 """
 
 from __future__ import annotations
@@ -50,24 +51,36 @@ def main() -> None:
     ap.add_argument("--frames", type=int, default=200_000)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--reference-frames", type=int, default=300)
+    ap.add_argument("--single-calls", type=int, default=2000, help="calls timed for the N=1 latency")
     args = ap.parse_args()
     solver = ArmPose()
     options = SolveOptions(pixel_sigma_px=1.0)
     cpu = next((line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name")), "?")
     print(f"machine: {platform.node()} · {os.cpu_count()} cores · {cpu} · numpy {np.__version__}")
     inp = make_input(solver, args.frames)
-    solve_batch(solver.spec, inp, options)  # warm-up
+    t0 = time.perf_counter()
+    solve_batch(solver.spec, make_input(solver, 1), options)  # warm-up: compiles the kernel or loads its cache
+    print(f"first call: {time.perf_counter() - t0:.2f} s (numba compiles armpose.kernel, or loads it from __pycache__)")
+    solve_batch(solver.spec, inp, options)
     print(f"\n{'path':<34}{'frames':>9}{'threads':>8}{'frames/s':>14}{'µs/frame':>10}")
     results = {}
     for tuned in (False, True):
-        if tuned:  # as `armpose serve` runs it: glibc keeps the large temporaries (armpose.runtime)
+        if tuned:  # as `armpose serve` runs it: glibc keeps freed memory (the outputs) for reuse (armpose.runtime)
             tune_allocator()
-        label = "batch, allocator tuned (serve)" if tuned else "batch (numpy, vectorised)"
+        label = "batch, allocator tuned (serve)" if tuned else "batch (numba kernel)"
         for threads in (1, 2):
             rate, _ = median_rate(lambda: solve_batch(solver.spec, inp, options, threads=threads), args.frames,
                                   args.repeats)
             results[(tuned, threads)] = rate
             print(f"{label:<34}{args.frames:>9}{threads:>8}{rate:>14,.0f}{1e6 / rate:>10.2f}")
+    one = make_input(solver, 1, seed=2)
+    latency = []
+    for _ in range(args.single_calls):
+        t0 = time.perf_counter()
+        solve_batch(solver.spec, one, options)
+        latency.append(time.perf_counter() - t0)
+    print(f"{'batch, single frame (N=1), median':<34}{1:>9}{1:>8}{1 / statistics.median(latency):>14,.0f}"
+          f"{1e6 * statistics.median(latency):>10.2f}")
     small = make_input(solver, args.reference_frames, seed=1)
     rate_ref, _ = median_rate(lambda: [solve_frame(solver.kinematics, small, i, options) for i in range(small.n)],
                               small.n, 3)

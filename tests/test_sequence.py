@@ -13,7 +13,7 @@ from armpose.errors import InvalidInputError
 from armpose.flags import CandidateFlag, FrameStatus
 from armpose.inputs import BatchInput, SolveOptions
 from armpose.sequence import OnlineDecoder, decode
-from armpose.sequence.evaluation import gesture_recording, score, solve_sequence
+from armpose.sequence.evaluation import gesture_recording, score, solve_sequence, wrong_runs
 from armpose.synthetic import Scene, minimum_jerk, yaw_rotation
 
 FPS = 30.0
@@ -153,6 +153,19 @@ def test_decoders_on_noisy_gestures_beat_single_frames(spec):
             res[m].append(score(seq, decode(spec, seq.solution, seq.timestamps_s, m)))
     top1 = {m: np.mean([r["top1"] for r in v]) for m, v in res.items()}
     assert top1["viterbi"] > top1["single"] and top1["viterbi"] > top1["greedy"], top1
+
+
+def test_wrong_runs_classify_misses_by_run_length(spec):
+    """Misses of 1, 4 and 12 consecutive frames land in their classes; the classes add
+    up to 1 − top-1."""
+    seq = gesture_recording(spec, 0, n_frames=40, covariance=False)
+    slots = seq.true_slot.copy()
+    for lo, hi in ((2, 3), (10, 14), (20, 32)):
+        slots[lo:hi] = (seq.true_slot[lo:hi] + 1) % 4
+    runs = wrong_runs(seq, slots)
+    assert runs == pytest.approx({"runs_1_2": 1 / 40, "runs_3_9": 4 / 40, "runs_10_": 12 / 40})
+    assert sum(runs.values()) == pytest.approx(1 - score(seq, slots)["top1"])
+    assert wrong_runs(seq, seq.true_slot) == {"runs_1_2": 0.0, "runs_3_9": 0.0, "runs_10_": 0.0}
 
 
 def test_bad_method_and_timestamps(spec):

@@ -202,8 +202,8 @@ class ReferenceOnlineDecoder:
         return out
 
 
-def reference_decode(spec, solution, t):
-    w = DecoderWeights()
+def reference_decode(spec, solution, t, weights=None):
+    w = weights or DecoderWeights()
     frames = frames_with_candidates(solution, np.asarray(t, dtype=float), w)
     lattice = ReferenceLattice(MotionCost(spec, w))
     for f in frames:

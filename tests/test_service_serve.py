@@ -25,9 +25,11 @@ def test_serve_process_env_and_sigterm():
     proc = subprocess.Popen([sys.executable, "-m", "armpose.cli", "serve", "--grace-s", "1"], env=env,
                             stderr=subprocess.PIPE, text=True)
     try:
-        line = proc.stderr.readline()
-        match = re.search(r"listening on ([\d.]+):(\d+)", line)
-        assert match, line
+        lines = []  # log lines (the kernels' warm-up) may come first
+        while not (match := re.search(r"listening on ([\d.]+):(\d+)", line := proc.stderr.readline())):
+            assert line and len(lines) < 20, lines
+            lines.append(line)
+        assert any("kernels warmed up" in x for x in lines), lines
         with ArmPoseClient(f"127.0.0.1:{match.group(2)}", timeout_s=10) as client:
             assert client.health() == "SERVING"
             assert client.forward_kinematics([3.6, 1.3, 1.57, 1.2])[0].shape == (3,)

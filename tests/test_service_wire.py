@@ -1,5 +1,6 @@
 """The hand-encoded SolveBatch answer (armpose.service.convert.Wire) parses as the
-protobuf-built message, and the SolveFrame fast path answers as the SolveRequest path."""
+protobuf-built message, and the SolveFrame fast path (hand-encoded too) answers as the
+SolveRequest path."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import pytest
 from armpose import ArmPose, Frame, Shoulder, SolveRequest
 from armpose.service import convert as cv
 from armpose.service.servicer import ArmPoseServicer
+from armpose_client.arrays import from_proto
 from armpose_proto.v1 import armpose_service_pb2 as api_pb
 from armpose_proto.v1 import types_pb2 as pb
 
@@ -66,6 +68,12 @@ def test_wire_varint_and_empty_fields():
     assert list(msg.shape) == [0, 1, 3] and msg.data == b""
 
 
+def _solve_frame(servicer, req) -> api_pb.SolveFrameResponse:
+    wire = ArmPoseServicer.SolveFrame.__wrapped__(servicer, req, _Ctx(), type("C", (), {"frames": 0})())
+    assert wire.ByteSize() == len(wire.SerializeToString())
+    return api_pb.SolveFrameResponse.FromString(wire.SerializeToString())
+
+
 @pytest.mark.parametrize("mode", ["position", "depth", "scale_free"])
 def test_solve_frame_fast_path_matches_library(mode):
     arm = ArmPose()
@@ -85,8 +93,7 @@ def test_solve_frame_fast_path_matches_library(mode):
     else:
         req.shoulder.scale_free.u_px, req.shoulder.scale_free.v_px = 920.0, 560.0
         shoulder = Shoulder("scale_free", pixel_px=np.array([920.0, 560.0]))
-    call = type("C", (), {"frames": 0})()
-    resp = ArmPoseServicer.SolveFrame.__wrapped__(servicer, req, _Ctx(), call)
+    resp = _solve_frame(servicer, req)
     lib = arm.solve(SolveRequest(cv.camera_from_proto(req.camera),
                                  [Frame(np.array([900.0, 700.0]), np.array([880.0, 860.0]), shoulder,
                                         elbow_confidence=0.9)], upper_arm_m=0.3, forearm_m=0.27))[0]
@@ -96,3 +103,79 @@ def test_solve_frame_fast_path_matches_library(mode):
         ref = pb.Candidate()
         cv.candidate_to_proto(want, ref)
         assert got == ref
+
+
+@pytest.mark.parametrize("covariance", [False, True])
+@pytest.mark.parametrize("selection", [pb.CANDIDATE_SELECTION_BEST_ONLY, pb.CANDIDATE_SELECTION_ALL])
+def test_solve_frame_wire_answer_equals_protobuf_answer(selection, covariance):
+    """Random frames (flags of one and two varint bytes, no candidate, covariances):
+    the hand-encoded answer parses as the message built from the library's candidates."""
+    from armpose import SolveOptions
+
+    arm = ArmPose()
+    servicer = ArmPoseServicer(arm)
+    rng = np.random.default_rng(5)
+    seen_flags = set()
+    for _ in range(60):
+        req = api_pb.SolveFrameRequest(selection=selection, upper_arm_m=0.3, forearm_m=0.27)
+        req.camera.fx_px = req.camera.fy_px = 1400.0
+        req.camera.cx_px, req.camera.cy_px = 960.0, 540.0
+        req.options.covariance = covariance
+        elbow, wrist = rng.normal([900, 700], 30), rng.normal([880, 860], 60)
+        req.elbow.u_px, req.elbow.v_px = elbow
+        req.wrist.u_px, req.wrist.v_px = wrist
+        p = req.shoulder.position_in_camera_m
+        p.x, p.y, p.z = -0.1, 0.05, 2.5
+        resp = _solve_frame(servicer, req)
+        lib = arm.solve(SolveRequest(cv.camera_from_proto(req.camera), [Frame(
+            elbow, wrist, Shoulder("position", position_in_camera_m=np.array([-0.1, 0.05, 2.5])))],
+            upper_arm_m=0.3, forearm_m=0.27, options=SolveOptions(covariance=covariance)))[0]
+        ref = api_pb.SolveFrameResponse(status=int(lib.status) + 1)
+        k = 1 if selection == pb.CANDIDATE_SELECTION_BEST_ONLY else 4
+        for want in lib.candidates[:k]:
+            cv.candidate_to_proto(want, ref.candidates.add())
+            seen_flags.add(want.flags >= 128)
+        assert resp == ref
+    assert seen_flags == {False, True}
+
+
+@pytest.mark.parametrize("decoder, lag", [("single", 0), ("viterbi", 3)])
+@pytest.mark.parametrize("selection", [pb.CANDIDATE_SELECTION_BEST_ONLY, pb.CANDIDATE_SELECTION_ALL])
+def test_track_wire_answers_equal_protobuf_answers(selection, decoder, lag):
+    """TrackSequence answers with raw-bytes arrays (hand-encoded) hold the same values as
+    the packed ones (built through protobuf): session info, rows, candidates, errors."""
+    rng = np.random.default_rng(7)
+    elbow = rng.normal([900, 700], 20, (50, 2))
+    wrist = rng.normal([880, 860], 40, (50, 2))
+    elbow[[3, 31]] = np.nan
+
+    def answers(encoding):
+        config = api_pb.TrackConfig(decoder=decoder, lag_frames=lag, selection=selection, response_encoding=encoding)
+        config.camera.fx_px = config.camera.fy_px = 1400.0
+        config.camera.cx_px, config.camera.cy_px = 960.0, 540.0
+        requests = [api_pb.TrackSequenceRequest(config=config)]
+        for a, b in ((0, 20), (20, 20), (20, 50)):  # the middle message holds no frames
+            req = api_pb.TrackSequenceRequest()
+            if b > a:
+                cv.write_array(req.frames.elbow_px, elbow[a:b])
+                cv.write_array(req.frames.wrist_px, wrist[a:b])
+                cv.write_array(req.frames.shoulder_in_camera_m, np.array([-0.1, 0.05, 2.5]))
+                cv.write_array(req.frames.timestamps_s, np.arange(a, b) / 30)
+            requests.append(req)
+        call = type("C", (), {"frames": 0, "check_deadline": lambda self: None})()
+        stream = ArmPoseServicer.TrackSequence.__wrapped__(ArmPoseServicer(), iter(requests), _Ctx(), call)
+        return [api_pb.TrackSequenceResponse.FromString(a.SerializeToString()) for a in stream]
+
+    got, want = answers(pb.ARRAY_ENCODING_BYTES), answers(pb.ARRAY_ENCODING_PACKED)
+    assert len(got) == len(want) == 5
+    for g, w in zip(got, want):
+        assert g.session == w.session and list(g.errors) == list(w.errors)
+        for name in ("frame_index", "timestamps_s", "is_final", "status", "chosen_slot"):
+            np.testing.assert_array_equal(from_proto(getattr(g, name)), from_proto(getattr(w, name)), name)
+        assert g.candidates.candidates_per_frame == w.candidates.candidates_per_frame
+        for f in pb.CandidateArrays.DESCRIPTOR.fields:
+            if f.message_type is not None:
+                np.testing.assert_array_equal(from_proto(getattr(g.candidates, f.name)),
+                                              from_proto(getattr(w.candidates, f.name)), f.name)
+    assert got[0].session.decoder and sum(len(a.errors) for a in got) == 2
+    assert sum(int(from_proto(a.is_final).sum()) for a in got) == 50

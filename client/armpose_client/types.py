@@ -112,20 +112,31 @@ class Candidate:
 
     @classmethod
     def from_proto(cls, m: pb.Candidate) -> "Candidate":
-        vec = lambda v: np.array([v.x, v.y, v.z])  # noqa: E731
-        roots = {pb.ROOT_NEAR: "near", pb.ROOT_FAR: "far"}
-        cov = lambda r: np.array(r).reshape(3, 3) if len(r) else None  # noqa: E731
+        # One numpy call for the four points (rows are views) and slices of the repeated
+        # fields (``[:]`` is a list, which numpy reads far faster than the container).
+        e, w, et, wt = m.elbow_in_camera_m, m.wrist_in_camera_m, m.elbow_in_torso_m, m.wrist_in_torso_m
+        points = np.array([[e.x, e.y, e.z], [w.x, w.y, w.z], [et.x, et.y, et.z], [wt.x, wt.y, wt.z]])
+        c = m.cost
         return cls(
-            slot=m.slot, elbow_root=roots.get(m.elbow_root, ""), wrist_root=roots.get(m.wrist_root, ""),
-            elbow_in_camera_m=vec(m.elbow_in_camera_m), wrist_in_camera_m=vec(m.wrist_in_camera_m),
-            elbow_in_torso_m=vec(m.elbow_in_torso_m), wrist_in_torso_m=vec(m.wrist_in_torso_m),
-            joint_angles_rad=np.array(m.joint_angles_rad), ik_branch=m.ik_branch,
-            limit_distance_rad=np.array(m.limit_distance_rad), flags=m.flags,
+            slot=m.slot, elbow_root=_ROOTS.get(m.elbow_root, ""), wrist_root=_ROOTS.get(m.wrist_root, ""),
+            elbow_in_camera_m=points[0], wrist_in_camera_m=points[1],
+            elbow_in_torso_m=points[2], wrist_in_torso_m=points[3],
+            joint_angles_rad=np.array(m.joint_angles_rad[:], dtype=float), ik_branch=m.ik_branch,
+            limit_distance_rad=np.array(m.limit_distance_rad[:], dtype=float), flags=m.flags,
             elbow_miss_m=m.elbow_miss_m, wrist_miss_m=m.wrist_miss_m,
             elbow_incidence=m.elbow_incidence, wrist_incidence=m.wrist_incidence,
-            cost={k: getattr(m.cost, k) for k in ("limit", "comfort", "geometry", "motion", "total")},
-            plausible=m.plausible, elbow_covariance_m2=cov(m.elbow_covariance_m2),
-            wrist_covariance_m2=cov(m.wrist_covariance_m2))
+            cost={"limit": c.limit, "comfort": c.comfort, "geometry": c.geometry, "motion": c.motion,
+                  "total": c.total},
+            plausible=m.plausible, elbow_covariance_m2=_matrix3(m.elbow_covariance_m2),
+            wrist_covariance_m2=_matrix3(m.wrist_covariance_m2))
+
+
+_ROOTS = {pb.ROOT_NEAR: "near", pb.ROOT_FAR: "far"}
+
+
+def _matrix3(values) -> NDArray[np.float64] | None:
+    """(3, 3) from 9 row-major values, None when empty."""
+    return np.array(values[:], dtype=float).reshape(3, 3) if len(values) else None
 
 
 @dataclass

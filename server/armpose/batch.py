@@ -1,10 +1,12 @@
-"""The vectorised solver: N frames at once, numpy only (SPEC §4–§7).
+"""The batch solver: N frames at once (SPEC §4–§7).
 
 Pipeline per frame: rays through the elbow and wrist pixels → elbow roots on the
 sphere (shoulder, l1) → for each, wrist roots on the sphere (elbow, l2) → four slots
 (elbow root × wrist root) → joint angles of every IK branch → limits, comfort,
-geometry → ranking. :mod:`armpose.reference` computes the same per frame through
-Pinocchio; tests hold the two to 1e-9.
+geometry → ranking. Validation, placeholders for skipped frames, rays and rotations are
+prepared here in numpy; the rest is the compiled kernel :func:`armpose.kernel.solve_frames`.
+:mod:`armpose.reference` computes the same per frame through Pinocchio; tests hold the
+two to 1e-9.
 """
 
 from __future__ import annotations
@@ -15,21 +17,16 @@ from dataclasses import replace
 
 import numpy as np
 
-from armpose import ray_sphere
-from armpose.flags import CandidateFlag as F
+from armpose import kernel
 from armpose.errors import InvalidInputError
 from armpose.flags import FrameStatus
 from armpose.inputs import BatchInput, SolveOptions
-from armpose.inverse import joint_values
 from armpose.model.spec import ArmModelSpec
-from armpose.ranking import angular_margins, choose_branches, geometry_cost
-from armpose.solution import SLOTS, BatchSolution
+from armpose.solution import BatchSolution
 
 MIRROR_LATERAL = np.diag([-1.0, 1.0, 1.0])
 # The left arm's own torso frame is the body frame turned by π about y (SPEC §2).
 LEFT_ARM_FROM_BODY = np.diag([-1.0, 1.0, -1.0])
-ELBOW_OF_SLOT = np.array([0, 0, 1, 1])
-WRIST_OF_SLOT = np.array([0, 1, 0, 1])
 
 
 def camera_to_arm_rotations(inp: BatchInput, spec: ArmModelSpec) -> tuple[np.ndarray, np.ndarray]:
@@ -38,22 +35,23 @@ def camera_to_arm_rotations(inp: BatchInput, spec: ArmModelSpec) -> tuple[np.nda
     For the left arm the base rotation includes the sagittal mirror, so the right-arm
     model (and its limits) serves both arms.
     """
-    body_from_camera = np.swapaxes(inp.rotation_camera_body, 1, 2)
+    return _arm_rotations(inp.rotation_camera_body, inp.side, spec)
+
+
+def _arm_rotations(rotation_camera_body: np.ndarray, side: str, spec: ArmModelSpec) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`camera_to_arm_rotations` of (K, 3, 3) body rotations in the camera."""
+    body_from_camera = np.swapaxes(rotation_camera_body, 1, 2)
     base_from_torso = spec.rotation_torso_base.T
-    if inp.side == "left":
+    if side == "left":
         return LEFT_ARM_FROM_BODY @ body_from_camera, base_from_torso @ MIRROR_LATERAL @ body_from_camera
     return body_from_camera, base_from_torso @ body_from_camera
 
 
 _DEFAULT_THREADS = min(os.cpu_count() or 1, 4)
-CHUNK_FRAMES = 8192  # measured best on 2 cores: small enough for cache, large enough to share the GIL
-
-
-def _rotate(rotations: np.ndarray, v: tuple, shared: bool) -> tuple:
-    """Apply per-frame rotations (N, 3, 3) to a component triple of (N, ...) arrays."""
-    r = rotations[0] if shared else rotations[:, :, :, None, None]  # scalars, or (N, 1, 1) columns
-    return tuple(r[i, 0] * v[0] + r[i, 1] * v[1] + r[i, 2] * v[2] for i in range(3)) if shared else \
-        tuple(r[:, i, 0] * v[0] + r[:, i, 1] * v[1] + r[:, i, 2] * v[2] for i in range(3))
+# With the kernel, 4096–65536 measured alike on 2 cores (within noise); 8192 keeps the
+# fixed cost of a chunk (≈ 50 µs of Python and numpy calls) under 1 % and still splits
+# mid-size batches over the threads.
+CHUNK_FRAMES = 8192
 
 
 def solve_batch(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions = SolveOptions(),
@@ -67,7 +65,7 @@ def solve_batch(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions = Sol
             each candidate's 3D covariance (armpose.uncertainty).
         default_q3: (N,) humeral rotation to use where it is unobservable (straight arm),
             e.g. the previous frame's [rad]; default: the middle of its range.
-        threads: worker threads over chunks of :data:`CHUNK_FRAMES` frames (numpy
+        threads: worker threads over chunks of :data:`CHUNK_FRAMES` frames (the kernel
             releases the GIL); default: ``os.cpu_count()``, at most 4.
     """
     n = inp.n
@@ -95,126 +93,49 @@ def solve_batch(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions = Sol
     return out
 
 
+def _f64(a) -> np.ndarray:
+    """``a`` as a C-contiguous, writable float64 array (copied only if needed), so that the
+    kernel is compiled for one signature (numba types read-only arrays apart)."""
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    return a if a.flags.writeable else a.copy()
+
+
 def _solve_chunk(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions, default_q3: np.ndarray | None,
                  out: BatchSolution, start: int) -> list[InvalidInputError]:
     """Solve one chunk into frames ``start:start+N`` of ``out``; return its input errors
-    (frame indices of the whole batch). Arrays are kept per component."""
+    (frame indices of the whole batch). Prepares the rays and rotations in numpy, then
+    :func:`armpose.kernel.solve_frames` does the rest."""
     errors = [InvalidInputError(e.field, e.reason, frame=e.frame + start) for e in inp.validate()]
     n = inp.n
-    bad = np.zeros(n, bool)
-    bad[[e.frame - start for e in errors]] = True
-    low_conf = ~bad & ((inp.elbow_confidence < options.min_confidence)
-                       | (inp.wrist_confidence < options.min_confidence))
-    skip = bad | low_conf
+    low_conf = (inp.elbow_confidence < options.min_confidence) | (inp.wrist_confidence < options.min_confidence)
     shoulder, l1, l2, elbow_px, wrist_px = (inp.shoulder_in_camera_m, inp.upper_arm_m, inp.forearm_m,
                                             inp.elbow_px, inp.wrist_px)
-    if skip.any():  # harmless placeholders, so that nothing below meets NaN or zero
+    pre_status = np.zeros(n, np.int8)  # 0: solve; else the frame's status, and no candidate
+    if errors or low_conf.any():  # harmless placeholders, so that nothing below meets NaN or zero
+        bad = np.zeros(n, bool)
+        bad[[e.frame - start for e in errors]] = True
+        skip = bad | low_conf
         shoulder = np.where(skip[:, None], np.array([0.0, 0.0, 1.0]), shoulder)
         l1, l2 = np.where(skip, 0.5, l1), np.where(skip, 0.5, l2)
         elbow_px, wrist_px = np.where(skip[:, None], 0.0, elbow_px), np.where(skip[:, None], 0.0, wrist_px)
+        pre_status[low_conf] = FrameStatus.LOW_CONFIDENCE
+        pre_status[bad] = FrameStatus.INVALID_INPUT
     camera = inp.camera
-    # Shapes: per frame (N, 1, 1); per elbow root (N, 2, 1); per slot (N, 2, 2), where
-    # slot = 2 · elbow root + wrist root. Broadcasting does the rest, so the shoulder
-    # joints are computed once per elbow root.
-    col = lambda a: a.reshape(n, 1, 1)  # noqa: E731
-    d_elbow = camera.pixels_to_rays(elbow_px)
-    d_wrist = camera.pixels_to_rays(wrist_px)
-    shoulder3 = tuple(col(shoulder[:, i]) for i in range(3))
-    l1c, l2c = col(l1), col(l2)
-    # Noise scales at the shoulder's depth: one pixel is `metres_per_px` metres there.
-    metres_per_px = shoulder3[2] * (2.0 / (camera.fx + camera.fy))
-    sigma_m = options.pixel_sigma_px * metres_per_px
-    miss_tol = np.maximum(options.miss_tolerance_sigmas * sigma_m, options.double_root_tol_m)
-    tol = options.double_root_tol_m
-
-    ray_e = tuple(col(d_elbow[:, i]) for i in range(3))
-    ray_w = tuple(col(d_wrist[:, i]) for i in range(3))
-    eh = ray_sphere.intersect(ray_e, shoulder3, l1c, tol)                       # (N, 1, 1)
-    lam_e = np.concatenate([eh.near, eh.far], axis=1)                           # (N, 2, 1)
-    elbow_cam = tuple(lam_e * r for r in ray_e)
-    wh = ray_sphere.intersect(ray_w, elbow_cam, l2c, tol)                       # (N, 2, 1)
-    lam_w = np.concatenate([wh.near, wh.far], axis=2)                           # (N, 2, 2)
-    wrist_cam = tuple(lam_w * r for r in ray_w)
-    elbow_valid = np.concatenate([eh.near_valid, eh.far_valid], axis=1)
-    wrist_valid = np.concatenate([wh.near_valid, wh.far_valid], axis=2)
-    valid = elbow_valid & wrist_valid & ~(wh.missed & (wh.miss_m > miss_tol))  # SPEC §4.3
-    valid &= ~col(skip)
-    elbow_miss, wrist_miss = eh.miss_m, wh.miss_m
-    elbow_inc, wrist_inc = eh.incidence, wh.incidence
-
-    # Segments in camera axes, then in torso and DH base axes.
-    upper = tuple(e - s for e, s in zip(elbow_cam, shoulder3))                  # (N, 2, 1)
-    fore = tuple(w - e for w, e in zip(wrist_cam, elbow_cam))                   # (N, 2, 2)
-    torso_from_cam, base_from_cam = camera_to_arm_rotations(inp, spec)
-    shared = bool(np.all(inp.rotation_camera_body == inp.rotation_camera_body[:1]))
-    elbow_torso = _rotate(torso_from_cam, upper, shared)
-    wrist_torso = tuple(e + f for e, f in zip(elbow_torso, _rotate(torso_from_cam, fore, shared)))
-    u = _normalise(_rotate(base_from_cam, upper, shared))
-    f = _normalise(_rotate(base_from_cam, fore, shared))  # a Δ<0 fallback changes the length: keep the direction
-    q3_default = None if default_q3 is None else col(np.asarray(default_q3, dtype=float))
-    inv = joint_values(u, f, spec.theta_offset_rad, spec.lower_rad, spec.upper_rad,
-                       options.straight_arm_tol_rad, q3_default)
-
-    margins = angular_margins(options.pixel_sigma_px * metres_per_px / l1c,
-                              options.pixel_sigma_px * metres_per_px / l2c, inv, options.limit_margin_sigmas)
-    branch, q, limit_dist, limit_cost, comfort_cost, within = choose_branches(
-        inv, spec.lower_rad, spec.upper_rad, spec.comfort_q_rad, margins,
-        options.weight_limit, options.weight_comfort)
-    geometry = geometry_cost(elbow_miss, wrist_miss, elbow_inc, wrist_inc, miss_tol)
-    gross = (elbow_miss > miss_tol) | (wrist_miss > miss_tol)
-    plausible = within & ~gross & valid
-
-    bits = (
-        (eh.double, F.ELBOW_DOUBLE_ROOT),
-        (wh.double, F.WRIST_DOUBLE_ROOT),
-        (eh.missed, F.ELBOW_RAY_MISSED),
-        (wh.missed, F.WRIST_RAY_MISSED),
-        (inv.straight, F.STRAIGHT_ARM),
-        (inv.shoulder_singular, F.SHOULDER_SINGULAR),
-        (~within, F.OUTSIDE_LIMITS),
-        (gross, F.GROSS_MISS),
-        ((elbow_inc < 0.1) | (wrist_inc < 0.1), F.LOW_INCIDENCE),
-    )
-    flags = np.zeros((n, 2, 2), np.uint32)
-    for mask, bit in bits:
-        flags |= mask.astype(np.uint32) << np.uint32(int(bit).bit_length() - 1)
-    flags *= valid
-
-    total = (options.weight_limit * limit_cost + options.weight_comfort * comfort_cost
-             + options.weight_geometry * geometry)
-    slots = lambda a: a.reshape(n, SLOTS)  # noqa: E731
-    valid4 = slots(valid)
-    order = np.argsort(np.where(valid4, slots(total), np.inf), axis=1, kind="stable").astype(np.int8)
-    count = valid4.sum(axis=1).astype(np.int8)
-    order[np.arange(SLOTS)[None, :] >= count[:, None]] = -1
-    status = np.full(n, FrameStatus.OK, np.int8)
-    status[count == 0] = FrameStatus.NO_CANDIDATE
-    status[low_conf] = FrameStatus.LOW_CONFIDENCE
-    status[bad] = FrameStatus.INVALID_INPUT
-
-    rows = slice(start, start + n)
-    keep = valid.astype(float)  # invalid slots hold zeros
-    for name, value in (("elbow_in_camera_m", elbow_cam), ("wrist_in_camera_m", wrist_cam),
-                        ("elbow_in_torso_m", elbow_torso), ("wrist_in_torso_m", wrist_torso),
-                        ("joint_angles_rad", q), ("limit_distance_rad", limit_dist),
-                        ("cost", (limit_cost, comfort_cost, geometry, 0.0))):
-        dest = getattr(out, name)[rows]
-        for i, component in enumerate(value):
-            np.multiply(component, keep, out=dest[..., i].reshape(n, 2, 2))
-    for name, value in (("elbow_miss_m", elbow_miss), ("wrist_miss_m", wrist_miss),
-                        ("elbow_incidence", elbow_inc), ("wrist_incidence", wrist_inc), ("total_cost", total)):
-        np.multiply(value, keep, out=getattr(out, name)[rows].reshape(n, 2, 2))
-    out.ik_branch[rows] = slots(branch * valid)
-    out.flags[rows] = slots(flags)
-    out.valid[rows] = valid4
-    out.plausible[rows] = slots(plausible)
-    out.order[rows] = order
-    out.count[rows] = count
-    out.status[rows] = status
+    rays = camera.pixels_to_rays(np.concatenate((elbow_px, wrist_px)))  # one call: (2N, 3)
+    rot = inp.rotation_camera_body
+    if n > 1 and bool(np.all(rot == rot[:1])):  # usually one rotation for all: the kernel reads row 0
+        rot = rot[:1]
+    torso_from_cam, base_from_cam = _arm_rotations(rot, inp.side, spec)
+    kernel.solve_frames(
+        start, _f64(rays[:n]), _f64(rays[n:]), _f64(shoulder), _f64(l1), _f64(l2), _f64(torso_from_cam),
+        _f64(base_from_cam), np.empty(0) if default_q3 is None else _f64(default_q3), pre_status,
+        _f64(spec.theta_offset_rad), _f64(spec.lower_rad), _f64(spec.upper_rad), _f64(spec.comfort_q_rad),
+        2.0 / float(camera.fx + camera.fy), float(options.pixel_sigma_px), float(options.limit_margin_sigmas),
+        float(options.miss_tolerance_sigmas), float(options.double_root_tol_m),
+        float(options.straight_arm_tol_rad), float(options.weight_limit), float(options.weight_comfort),
+        float(options.weight_geometry),
+        out.status, out.valid, out.elbow_in_camera_m, out.wrist_in_camera_m, out.elbow_in_torso_m,
+        out.wrist_in_torso_m, out.joint_angles_rad, out.ik_branch, out.limit_distance_rad, out.flags,
+        out.elbow_miss_m, out.wrist_miss_m, out.elbow_incidence, out.wrist_incidence, out.cost,
+        out.total_cost, out.plausible, out.order, out.count)
     return errors
-
-
-def _normalise(v: tuple) -> tuple:
-    """Unit vector of a component triple (zero stays zero)."""
-    inv = 1.0 / np.maximum(np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]), 1e-300)
-    return v[0] * inv, v[1] * inv, v[2] * inv

@@ -6,6 +6,8 @@ still answer the others (``BatchInput.validate`` returns the errors, it does not
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -54,7 +56,7 @@ class SolveOptions:
         for name, value in self.__dict__.items():
             if isinstance(value, bool):
                 continue
-            if not np.isfinite(value) or value < 0:
+            if not math.isfinite(value) or value < 0:  # math: 10x cheaper than numpy on a scalar
                 raise InvalidInputError(f"{prefix}.{name}", f"must be finite and >= 0, got {value!r}")
 
 
@@ -121,21 +123,35 @@ class BatchInput:
         not pay for the per-field search below); False means "look closer"."""
         if self.n == 0:
             return True
-        rot = self.rotation_camera_body
-        total = (self.elbow_px.sum() + self.wrist_px.sum() + self.shoulder_in_camera_m.sum()
-                 + self.upper_arm_m.sum() + self.forearm_m.sum() + rot.sum())
+        if self.n == 1:
+            return self._one_frame_clearly_valid()
+        # A value shared by every frame may be a broadcast view (stride 0): check it once.
+        shoulder, l1, l2, rot = (_distinct(a) for a in (self.shoulder_in_camera_m, self.upper_arm_m,
+                                                         self.forearm_m, self.rotation_camera_body))
+        total = self.elbow_px.sum() + self.wrist_px.sum() + shoulder.sum() + l1.sum() + l2.sum() + rot.sum()
         if not np.isfinite(total):
             return False
-        conf = np.concatenate([self.elbow_confidence, self.wrist_confidence])
-        if not (self.shoulder_in_camera_m[:, 2].min() > 0 and self.upper_arm_m.min() > 0
-                and self.forearm_m.min() > 0 and conf.min() >= 0 and conf.max() <= 1):
+        conf = np.concatenate([_distinct(self.elbow_confidence), _distinct(self.wrist_confidence)])
+        if not (shoulder[:, 2].min() > 0 and l1.min() > 0 and l2.min() > 0 and conf.min() >= 0 and conf.max() <= 1):
             return False
         if not (rot == rot[:1]).all():
             return False
-        (a, b, c), (d, e, f), (g, h, i) = rot[0].tolist()
-        det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-        gram = rot[0].T @ rot[0]
-        return det > 0 and float(np.abs(gram - np.eye(3)).max()) < 1e-6
+        return _proper_rotation(tuple(rot[0].ravel().tolist()))
+
+    def _one_frame_clearly_valid(self) -> bool:
+        """:meth:`_clearly_valid` of a single frame on Python floats: the numpy reductions
+        cost about as much as the compiled solve of one frame."""
+        points = self.elbow_px.ravel().tolist() + self.wrist_px.ravel().tolist()
+        shoulder = self.shoulder_in_camera_m.ravel().tolist()
+        lengths = self.upper_arm_m.ravel().tolist() + self.forearm_m.ravel().tolist()
+        conf = self.elbow_confidence.ravel().tolist() + self.wrist_confidence.ravel().tolist()
+        rot = tuple(self.rotation_camera_body.ravel().tolist())
+        if len(points) != 4 or len(shoulder) != 3 or len(lengths) != 2 or len(conf) != 2 or len(rot) != 9:
+            return False
+        if not all(map(math.isfinite, points + shoulder + lengths + list(rot))):
+            return False
+        return (shoulder[2] > 0 and min(lengths) > 0 and all(0 <= c <= 1 for c in conf)
+                and _proper_rotation(rot))
 
     def slice(self, start: int, stop: int) -> "BatchInput":
         """Frames ``start:stop`` (views, no copy)."""
@@ -179,6 +195,22 @@ class BatchInput:
                 value = getattr(self, name)
                 check(~((value >= 0) & (value <= 1)), name, "must be in [0, 1]")
         return [bad[i] for i in sorted(bad)]
+
+
+def _distinct(a: np.ndarray) -> np.ndarray:
+    """``a[:1]`` when ``a`` repeats one row along axis 0 by a zero stride (a broadcast
+    view: every frame shares the value), else ``a``."""
+    return a[:1] if a.ndim and a.shape[0] > 1 and a.strides[0] == 0 else a
+
+
+@functools.lru_cache(maxsize=256)
+def _proper_rotation(row_major: tuple[float, ...]) -> bool:
+    """True when the finite 3x3 ``row_major`` is a proper rotation (det > 0, RᵀR = I
+    within 1e-6). Cached: a stream or a client usually sends one rotation again and again."""
+    (a, b, c), (d, e, f), (g, h, i) = row_major[0:3], row_major[3:6], row_major[6:9]
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    rot = np.array(row_major).reshape(3, 3)
+    return det > 0 and float(np.abs(rot.T @ rot - np.eye(3)).max()) < 1e-6
 
 
 def shoulder_from_depth(camera: Camera, shoulder_px, depth_m) -> np.ndarray:

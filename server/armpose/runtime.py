@@ -1,5 +1,9 @@
 """Process-wide tuning for long-running ArmPose processes (the server, benchmarks).
 
+:func:`warm_up` runs the compiled (numba) kernels once, so that the first call a server
+answers does not pay for loading them from numba's cache (≈ 0.1–0.3 s) or for compiling
+them when there is no cache yet (≈ 7 s on a fresh clone).
+
 glibc serves every allocation above 128 KiB with a fresh ``mmap`` and returns it to the
 kernel when freed, so each of the batch solver's chunk-sized temporaries costs page
 faults on every call. Raising the mmap and trim thresholds keeps that memory in the heap
@@ -13,6 +17,7 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import time
 
 _M_TRIM_THRESHOLD = -1
 _M_MMAP_THRESHOLD = -3
@@ -31,3 +36,23 @@ def tune_allocator() -> bool:
     except (OSError, AttributeError):
         return False
     return bool(mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES)) and bool(mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD_BYTES))
+
+
+def warm_up(spec) -> float:
+    """Run the solver's and the Viterbi decoder's kernels once on a short synthetic
+    sequence (whole-sequence and online decoding); returns the time it took [s].
+
+    Args:
+        spec: the served :class:`armpose.model.spec.ArmModelSpec`.
+    """
+    from armpose.sequence import OnlineDecoder, decode
+    from armpose.sequence.evaluation import gesture_recording
+
+    t0 = time.perf_counter()
+    rec = gesture_recording(spec, 0, n_frames=8, sigma_px=1.0)  # solve_batch, with covariances
+    decode(spec, rec.solution, rec.timestamps_s, "viterbi")
+    online = OnlineDecoder(spec, "viterbi", lag=2)
+    online.push(rec.solution, rec.timestamps_s)
+    online.finish()
+    return time.perf_counter() - t0
+

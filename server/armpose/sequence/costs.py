@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from armpose.model.spec import ArmModelSpec
+from armpose.sequence import kernels
 from armpose.sequence.joint_space import BRANCH_SIGNS, aligned_difference, observability, sum_last
 from armpose.solution import BatchSolution
 
@@ -157,8 +158,10 @@ def joint_noise(solution: BatchSolution, missing_sigma_rad: float = 0.2) -> np.n
     covariances, ``missing_sigma_rad`` where they are NaN)."""
     if solution.elbow_covariance_m2 is None or solution.wrist_covariance_m2 is None:
         return np.zeros(solution.valid.shape)
-    l1 = np.maximum(np.linalg.norm(solution.elbow_in_torso_m, axis=-1), 1e-6)
-    l2 = np.maximum(np.linalg.norm(solution.wrist_in_torso_m - solution.elbow_in_torso_m, axis=-1), 1e-6)
+    # √Σ x² over the last axis: np.linalg.norm(x, axis=-1)'s own formula, without its overhead.
+    l1 = np.maximum(np.sqrt(np.add.reduce(solution.elbow_in_torso_m ** 2, axis=-1)), 1e-6)
+    forearm = solution.wrist_in_torso_m - solution.elbow_in_torso_m
+    l2 = np.maximum(np.sqrt(np.add.reduce(forearm ** 2, axis=-1)), 1e-6)
     tr_e = np.trace(solution.elbow_covariance_m2, axis1=-2, axis2=-1)
     tr_w = np.trace(solution.wrist_covariance_m2, axis1=-2, axis2=-1)
     s = np.sqrt(np.maximum(tr_e, 0)) / l1 + np.sqrt(np.maximum(tr_w, 0)) / l2
@@ -173,6 +176,9 @@ class MotionCost:
         self.v_max = spec.velocity_limit_rad_s
         self.a_max = spec.acceleration_limit_rad_s2
         self.w = weights
+        # Prior variances of _cost, for the kernels (same expression, so the same values).
+        self._v_prior = self.v_max**2 / max(weights.velocity, 1e-12)
+        self._a_prior = self.a_max**2 / max(weights.acceleration, 1e-12)
 
     def _cost(self, value: np.ndarray, noise_var: np.ndarray, limit: np.ndarray, weight: float) -> np.ndarray:
         prior_var = limit**2 / max(weight, 1e-12)
@@ -209,6 +215,26 @@ class MotionCost:
         vel = weight * diff / dt[..., None]
         noise = ((sigma_q[:-1, :, None] ** 2 + sigma_q[1:, None, :] ** 2) / dt**2)[..., None]
         return self._cost(vel, noise, self.v_max, self.w.velocity), vel, branch
+
+    def block_costs(self, q: np.ndarray, obs: np.ndarray, sigma_q: np.ndarray, t_s: np.ndarray,
+                    finite: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Velocity and acceleration costs of T consecutive frames in one compiled pass.
+
+        The same values, bit for bit, as :meth:`steps` (masked to inf where a slot of the
+        pair is not ``finite``) and :meth:`accelerations`, without their (T, 4, 4, 4, 4)
+        temporaries (:func:`armpose.sequence.kernels.motion_costs`).
+
+        Args:
+            q: (T, 4, 4) joint vectors [rad]; obs: (T, 4, 4) ``observability(q, offset)``;
+            sigma_q: (T, 4) [rad]; t_s: (T,) [s]; finite: (T, 4) slots with a finite unary.
+
+        Returns:
+            velocity cost (T − 1, 4, 4) and acceleration cost (max(T − 2, 0), 4, 4, 4).
+        """
+        c = np.ascontiguousarray   # the layouts and dtypes the kernel is compiled for
+        return kernels.motion_costs(c(q, float), c(obs, float), c(sigma_q, float), c(t_s, float), c(finite, bool),
+                                    c(self.offset, float), c(self._v_prior, float), c(self.v_max, float),
+                                    c(self._a_prior, float), c(self.a_max, float), float(self.w.over_limit))
 
     def accelerations(self, sigma_q: np.ndarray, t_s: np.ndarray, vel: np.ndarray, branch: np.ndarray) -> np.ndarray:
         """:meth:`acceleration` for every triple of P + 2 frames at once.

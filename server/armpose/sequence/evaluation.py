@@ -83,3 +83,22 @@ def score(seq: SyntheticSequence, slots: np.ndarray, recall_tol_m: float = 0.05)
     idx = np.flatnonzero(chosen)
     err = seq.slot_error_m[idx, slots[idx]] if idx.size else np.array([np.nan])
     return {"top1": top1, "recall": recall, "error_mm": float(np.mean(err) * 1e3), "frames": n}
+
+
+RUN_CLASSES = ((1, 2), (3, 9), (10, None))  # lengths of runs of consecutive wrong frames
+
+
+def wrong_runs(seq: SyntheticSequence, slots: np.ndarray) -> dict[str, float]:
+    """Where a decoder's top-1 misses fall: the fraction of all frames that are wrong inside
+    runs of 1–2, 3–9 and ≥ 10 consecutive wrong frames (keys ``runs_1_2``, ``runs_3_9``,
+    ``runs_10_``). Short runs are near-tangent flicker, long ones a whole stretch between
+    crossings on the wrong branch."""
+    wrong = np.concatenate([[False], slots != seq.true_slot, [False]])
+    edges = np.flatnonzero(np.diff(wrong.astype(np.int8)))
+    lengths = edges[1::2] - edges[::2]
+    out = {}
+    for lo, hi in RUN_CLASSES:
+        keep = (lengths >= lo) & (lengths <= (hi if hi is not None else lengths.max(initial=0)))
+        out[f"runs_{lo}_{hi if hi is not None else ''}"] = float(lengths[keep].sum() / max(len(slots), 1))
+    return out
+

@@ -43,8 +43,10 @@ def observability(q: np.ndarray, offset: np.ndarray) -> np.ndarray:
     straight; their joint-space motion is then weighted as the points move.
     """
     theta = np.asarray(q, dtype=float) + offset
-    one = np.ones(theta.shape[:-1])
-    return np.stack([np.abs(np.sin(theta[..., 1])), one, np.abs(np.sin(theta[..., 3])), one], axis=-1)
+    out = np.ones(theta.shape)
+    out[..., 0] = np.abs(np.sin(theta[..., 1]))
+    out[..., 2] = np.abs(np.sin(theta[..., 3]))
+    return out
 
 
 def aligned_difference(q_to: np.ndarray, q_from: np.ndarray, offset: np.ndarray,

@@ -38,9 +38,13 @@ class Tracks:
     cov: np.ndarray
 
 
-def measurement_variance(q: np.ndarray, sigma_q: np.ndarray, offset: np.ndarray, floor_rad: float) -> np.ndarray:
-    """(..., 4) joint measurement variances [rad²] of candidates q (..., 4), σ_q (...,)."""
-    w = np.maximum(observability(q, offset), OBS_FLOOR)
+def measurement_variance(q: np.ndarray, sigma_q: np.ndarray, offset: np.ndarray, floor_rad: float,
+                         obs: np.ndarray | None = None) -> np.ndarray:
+    """(..., 4) joint measurement variances [rad²] of candidates q (..., 4), σ_q (...,).
+
+    ``obs``: ``observability(q, offset)`` if already computed (the same values).
+    """
+    w = np.maximum(observability(q, offset) if obs is None else obs, OBS_FLOOR)
     return (np.asarray(sigma_q)[..., None] / w) ** 2 + floor_rad**2
 
 

@@ -7,11 +7,16 @@ Convention:
     Arrays travel as ``Float64Array`` / ``Int32Array`` (shape + little-endian bytes or
     packed values, C order). Wire ``FrameStatus`` = core :class:`armpose.FrameStatus` + 1.
     Candidate arrays are ranked along axis 1 (best first), padded with slot -1.
+    Answers on the hot paths (SolveFrame; SolveBatch and TrackSequence with raw-bytes
+    arrays) are written as wire bytes (:class:`Wire`), which any protobuf parser reads
+    as the message; tests hold them equal to the protobuf-built answers.
 """
 
 from __future__ import annotations
 
 import math
+import operator
+import struct
 
 import numpy as np
 
@@ -21,6 +26,7 @@ from armpose.flags import FrameStatus
 from armpose.inputs import FACING_CAMERA, SolveOptions
 from armpose.request import Frame, Shoulder
 from armpose.solution import SLOTS, BatchSolution, Candidate
+from armpose_proto.v1 import armpose_service_pb2 as api_pb
 from armpose_proto.v1 import types_pb2 as pb
 
 SIDES = {pb.ARM_SIDE_UNSPECIFIED: "right", pb.ARM_SIDE_RIGHT: "right", pb.ARM_SIDE_LEFT: "left"}
@@ -74,14 +80,23 @@ def per_frame(msg, field: str, n: int, item_shape: tuple, default) -> np.ndarray
     if not is_given(msg):
         if default is None:
             raise InvalidInputError(field, "required")
-        return np.broadcast_to(np.asarray(default, dtype=float), (n, *item_shape))
+        return repeat(np.asarray(default, dtype=float), n)
     arr = read_array(msg, field)
     if arr.shape == (n, *item_shape):
         return arr
     if arr.shape == item_shape or (item_shape == () and arr.shape == (1,)):
-        return np.broadcast_to(arr.reshape(item_shape), (n, *item_shape))
+        return repeat(arr.reshape(item_shape), n)
     want = f"({n}, {', '.join(map(str, item_shape))})".replace(", )", ")")
     raise InvalidInputError(f"{field}.shape", f"must be {want} or {list(item_shape)}, got {list(arr.shape)}")
+
+
+def repeat(value: np.ndarray, n: int) -> np.ndarray:
+    """Read-only (n, *value.shape) view that repeats ``value`` with a zero stride, as
+    ``np.broadcast_to`` does but at a tenth of its cost (called per field per chunk)."""
+    v = value if value.flags.c_contiguous else value.copy()  # (ascontiguousarray makes 0-d 1-d)
+    out = np.ndarray((n, *v.shape), v.dtype, v, 0, (0, *v.strides))
+    out.flags.writeable = False
+    return out
 
 
 # --- request parts ------------------------------------------------------------------
@@ -228,30 +243,25 @@ def candidate_arrays(solution: BatchSolution, frames: np.ndarray, slots: np.ndar
     One ``np.take`` per field over the flat (N·4, ...) view: only the M·K answered
     candidates are touched (BEST_ONLY reads a quarter of the solution), and each result
     already has its wire dtype (``<f8`` or ``<i4``), so encoding it is a single buffer.
+    Padding (slot -1) is gathered from slot 0 and then zeroed through the integer index
+    of the padded rows, computed once (a boolean mask per field cost 3x more).
     """
     slots = np.asarray(slots, dtype=np.int64)
-    pad = slots < 0
-    any_pad = bool(pad.any())
-    flat = (np.asarray(frames, dtype=np.int64)[:, None] * SLOTS + (np.where(pad, 0, slots) if any_pad else slots)
-            ).ravel()  # rows of the (N·4, ...) views
     shape = slots.shape
+    pad = slots < 0
+    pad_rows = np.flatnonzero(pad) if pad.any() else None  # into the flat (M·K) outputs
+    flat = (np.asarray(frames, dtype=np.int64)[:, None] * SLOTS + (np.where(pad, 0, slots) if pad_rows is not None
+                                                                   else slots)).ravel()
 
     def take(a: np.ndarray, dtype=None) -> np.ndarray:
         out = np.take(a.reshape(-1, *a.shape[2:]), flat, axis=0)
         if dtype is not None and out.dtype != dtype:
             out = out.view(dtype) if out.dtype.itemsize == np.dtype(dtype).itemsize and out.dtype.kind in "iu" \
                 else out.astype(dtype)
-        out = out.reshape(*shape, *a.shape[2:])
-        if any_pad:
-            out[pad] = 0
-        return out
+        if pad_rows is not None:
+            out[pad_rows] = 0
+        return out.reshape(*shape, *a.shape[2:])
 
-    cost = np.empty((flat.size, 5))
-    cost[:, :4] = np.take(solution.cost.reshape(-1, 4), flat, axis=0)
-    cost[:, 4] = np.take(solution.total_cost.reshape(-1), flat)
-    cost = cost.reshape(*shape, 5)
-    if any_pad:
-        cost[pad] = 0
     i4 = np.dtype("<i4")
     out = {
         "count": (~pad).sum(axis=1, dtype=i4),
@@ -268,7 +278,8 @@ def candidate_arrays(solution: BatchSolution, frames: np.ndarray, slots: np.ndar
         "wrist_miss_m": take(solution.wrist_miss_m),
         "elbow_incidence": take(solution.elbow_incidence),
         "wrist_incidence": take(solution.wrist_incidence),
-        "cost": cost,
+        # (M, K, 5): limit, comfort, geometry, motion, total
+        "cost": np.concatenate([take(solution.cost), take(solution.total_cost)[..., None]], axis=-1),
         "plausible": take(solution.plausible, i4),
     }
     if solution.elbow_covariance_m2 is not None:
@@ -384,9 +395,16 @@ def merge_errors(solution: BatchSolution, pre: dict[int, InvalidInputError]) -> 
     return [merged[i] for i in sorted(merged)]
 
 
-# --- hand-built wire bytes (SolveBatch answers with raw-bytes arrays) -------------------
+# --- hand-built wire bytes (answers with raw-bytes arrays) ------------------------------
+
+_SMALL_VARINTS = tuple(bytes((i,)) for i in range(0x80))
+
 
 def _varint(n: int) -> bytes:
+    if 0 <= n < 0x80:  # tags, small counts and enums: most calls
+        return _SMALL_VARINTS[n]
+    if 0x80 <= n < 0x4000:  # lengths of small messages
+        return bytes((n & 0x7F | 0x80, n >> 7))
     out = bytearray()
     while n > 0x7F:
         out.append((n & 0x7F) | 0x80)
@@ -415,6 +433,10 @@ class Wire:
     def _raw(self, buf, nbytes: int) -> None:
         self.parts.append(buf)
         self.size += nbytes
+
+    def raw(self, data: bytes) -> None:
+        """Bytes that are already wire format (whole fields)."""
+        self._raw(data, len(data))
 
     def varint(self, number: int, value: int) -> None:
         """A uint32/uint64 field (omitted when 0, as proto3 does)."""
@@ -449,14 +471,26 @@ class Wire:
         return self.size
 
 
+_ARRAY_FIELDS = {f.name: f.number for f in pb.Float64Array.DESCRIPTOR.fields}
+assert _ARRAY_FIELDS == {f.name: f.number for f in pb.Int32Array.DESCRIPTOR.fields}
+_SHAPE_KEY = _varint(_ARRAY_FIELDS["shape"] << 3 | 2)  # packed repeated uint32
+_DATA_KEY = _varint(_ARRAY_FIELDS["data"] << 3 | 2)
+
+
 def array_wire(arr: np.ndarray, dtype: str) -> Wire:
-    """A Float64Array (``<f8``) / Int32Array (``<i4``) with ``data`` bytes, as :class:`Wire`."""
+    """A Float64Array (``<f8``) / Int32Array (``<i4``) with ``data`` bytes, as :class:`Wire`:
+    one header (shape, data key and length) and the array's own buffer."""
     a = np.ascontiguousarray(arr, dtype=dtype)
-    w = Wire()
+    head = b""
     if a.ndim:
-        packed = b"".join(_varint(int(d)) for d in a.shape)
-        w.bytes_(1, packed, len(packed))  # shape: packed repeated uint32
-    w.bytes_(2, a, a.nbytes)               # data
+        shape = b"".join([_varint(int(d)) for d in a.shape])
+        head = _SHAPE_KEY + _varint(len(shape)) + shape
+    w = Wire()
+    if a.nbytes:
+        w.parts = [head + _DATA_KEY + _varint(a.nbytes), a]
+        w.size = len(w.parts[0]) + a.nbytes
+    elif head:
+        w.parts, w.size = [head], len(head)
     return w
 
 
@@ -478,12 +512,21 @@ def candidate_arrays_wire(arrays: dict[str, np.ndarray], k: int) -> Wire:
 
 # --- SolveFrame without per-frame dataclasses ------------------------------------------
 
+# The default torso rotation as one frame's (1, 3, 3), read-only: shared by every call.
+_FACING_CAMERA_1 = FACING_CAMERA[None].copy()
+_FACING_CAMERA_1.flags.writeable = False
+
+
 def frame_input(req, camera: Camera, side: str, upper_arm_m: float, forearm_m: float,
                 rotation: np.ndarray | None):
     """The one-frame :class:`armpose.BatchInput` of a ``SolveFrameRequest`` built directly
     from the message, or None when a value is not finite or the depth is bad (the caller
     then takes the ``SolveRequest`` path, which names the bad field exactly as before).
-    Raises like :func:`frame_from_proto` for missing fields."""
+    Raises like :func:`frame_from_proto` for missing fields.
+
+    ``rotation`` is (3, 3) or None; every per-frame array is a view of one small array
+    (or of the read-only rotation): one allocation instead of eight.
+    """
     from armpose.inputs import BatchInput, shoulder_from_depth
 
     for name in ("elbow", "wrist"):
@@ -492,60 +535,133 @@ def frame_input(req, camera: Camera, side: str, upper_arm_m: float, forearm_m: f
     sh = req.shoulder
     mode = sh.WhichOneof("mode")
     e, w = req.elbow, req.wrist
-    values = [e.u_px, e.v_px, w.u_px, w.v_px]
     if mode == "position_in_camera_m":
         p = sh.position_in_camera_m
-        values += [p.x, p.y, p.z]
+        shoulder = [p.x, p.y, p.z]
     elif mode == "depth":
         d = sh.depth
-        values += [d.u_px, d.v_px]
-        depth = d.depth_m
+        shoulder, depth = [d.u_px, d.v_px], d.depth_m
         if not (math.isfinite(depth) and depth > 0):
             return None
     elif mode == "scale_free":
-        values += [sh.scale_free.u_px, sh.scale_free.v_px]
-        depth = 1.0
+        shoulder, depth = [sh.scale_free.u_px, sh.scale_free.v_px], 1.0
     else:
         raise InvalidInputError("shoulder", "required: set one of position_in_camera_m, depth, scale_free")
-    if not all(map(math.isfinite, values)):
+    keypoints = [e.u_px, e.v_px, w.u_px, w.v_px]
+    if not (all(map(math.isfinite, keypoints)) and all(map(math.isfinite, shoulder))):
         return None
-    if mode == "position_in_camera_m":
-        shoulder = np.array([values[4:7]])
-    else:
-        shoulder = shoulder_from_depth(camera, np.array([values[4:6]]), depth)
-    rot = FACING_CAMERA if rotation is None else rotation
+    if mode != "position_in_camera_m":
+        shoulder = shoulder_from_depth(camera, np.array([shoulder]), depth)[0].tolist()
+    # Columns: elbow u v, wrist u v, shoulder x y z, l1, l2, elbow and wrist confidence.
+    row = np.array([keypoints + shoulder + [float(upper_arm_m), float(forearm_m),
+                                             e.confidence if e.HasField("confidence") else 1.0,
+                                             w.confidence if w.HasField("confidence") else 1.0]])
     return BatchInput(
-        camera=camera, elbow_px=np.array([values[0:2]]), wrist_px=np.array([values[2:4]]),
-        shoulder_in_camera_m=shoulder, upper_arm_m=np.array([float(upper_arm_m)]),
-        forearm_m=np.array([float(forearm_m)]), rotation_camera_body=np.array(rot, dtype=float)[None],
-        elbow_confidence=np.array([e.confidence if e.HasField("confidence") else 1.0]),
-        wrist_confidence=np.array([w.confidence if w.HasField("confidence") else 1.0]),
-        side=side)
+        camera=camera, elbow_px=row[:, 0:2], wrist_px=row[:, 2:4], shoulder_in_camera_m=row[:, 4:7],
+        upper_arm_m=row[:, 7], forearm_m=row[:, 8],
+        rotation_camera_body=_FACING_CAMERA_1 if rotation is None else rotation[None],
+        elbow_confidence=row[:, 9], wrist_confidence=row[:, 10], side=side)
 
 
+class _Layout:
+    """A message of fixed size written by one ``struct`` call (armpose.v1.Candidate parts).
+
+    ``fields`` lists ``(name, kind)`` of ``message`` in field-number order. Kinds:
+    ``"u"`` a varint below 128 (slot, enum, branch, bool), ``"d"`` a double, ``"vec3"`` a
+    ``Vec3``, ``"cost"`` a ``CostParts``, ``"d4"``/``"d9"`` packed repeated doubles of that
+    length. Every field is written, zeros too (proto3 parsers read an explicit zero as
+    the default), so tags and lengths are constants and :meth:`pack` takes the values
+    alone, in order: 1 per ``u``/``d``, 3 per ``vec3``, 5 per ``cost``, N per ``dN``.
+    """
+
+    _SUB = {"vec3": pb.Vec3, "cost": pb.CostParts}
+
+    def __init__(self, message, fields: tuple[tuple[str, str], ...]) -> None:
+        fmt, consts, order = ["<"], [], []   # order: where each struct argument comes from
+
+        def const(data: bytes) -> None:
+            fmt.append(f"{len(data)}s")
+            order.append(len(consts))
+            consts.append(data)
+
+        def value(code: str) -> None:
+            fmt.append(code)
+            order.append(~self.n_values)     # resolved below, once the constants are counted
+            self.n_values += 1
+
+        self.n_values = 0
+        numbers = {f.name: f.number for f in message.DESCRIPTOR.fields}
+        for name, kind in fields:
+            number = numbers[name]
+            if kind in ("u", "d"):
+                const(_varint(number << 3 | (0 if kind == "u" else 1)))
+                value("B" if kind == "u" else "d")
+            elif kind in self._SUB:                # a sub-message of doubles
+                keys = [_varint(f.number << 3 | 1) for f in self._SUB[kind].DESCRIPTOR.fields]
+                const(_varint(number << 3 | 2) + _varint(sum(len(key) + 8 for key in keys)))
+                for key in keys:
+                    const(key)
+                    value("d")
+            else:                                 # "dN": packed repeated double
+                count = int(kind[1:])
+                const(_varint(number << 3 | 2) + _varint(8 * count))
+                for _ in range(count):
+                    value("d")
+        self._struct = struct.Struct("".join(fmt))
+        self._consts = tuple(consts)
+        self._order = operator.itemgetter(*(len(consts) + ~i if i < 0 else i for i in order))
+        self.size = self._struct.size
+
+    def pack(self, values: list) -> bytes:
+        """The fields' wire bytes (no tag/length of the message itself)."""
+        return self._struct.pack(*self._order(self._consts + tuple(values)))
+
+
+# Candidate = head (fields 1-10) + flags (a varint of variable length) + tail (12-17)
+# [+ the two covariances, when computed].
+_HEAD = _Layout(pb.Candidate, (
+    ("slot", "u"), ("elbow_root", "u"), ("wrist_root", "u"), ("elbow_in_camera_m", "vec3"),
+    ("wrist_in_camera_m", "vec3"), ("elbow_in_torso_m", "vec3"), ("wrist_in_torso_m", "vec3"),
+    ("joint_angles_rad", "d4"), ("ik_branch", "u"), ("limit_distance_rad", "d4")))
+_TAIL = _Layout(pb.Candidate, (
+    ("elbow_miss_m", "d"), ("wrist_miss_m", "d"), ("elbow_incidence", "d"), ("wrist_incidence", "d"),
+    ("cost", "cost"), ("plausible", "u")))
+_COVARIANCES = _Layout(pb.Candidate, (("elbow_covariance_m2", "d9"), ("wrist_covariance_m2", "d9")))
+_FLAGS_KEY = _varint(pb.Candidate.DESCRIPTOR.fields_by_name["flags"].number << 3)
+_FRAME_FIELDS = {f.name: f.number for f in api_pb.SolveFrameResponse.DESCRIPTOR.fields}
+_STATUS_KEY = _varint(_FRAME_FIELDS["status"] << 3)
+_CANDIDATE_KEY = _varint(_FRAME_FIELDS["candidates"] << 3 | 2)
 _ROOT_PAIRS = [(ROOTS[n], ROOTS[m]) for n, m in (("near", "near"), ("near", "far"), ("far", "near"), ("far", "far"))]
 
 
-def solution_candidate_to_proto(solution: BatchSolution, i: int, k: int, msg) -> None:
-    """Fill a ``Candidate`` from slot ``k`` of frame ``i`` of a solution (the fields of
-    :func:`candidate_to_proto`, read straight from the arrays)."""
-    msg.slot = k
-    msg.elbow_root, msg.wrist_root = _ROOT_PAIRS[k]
-    for name in ("elbow_in_camera_m", "wrist_in_camera_m", "elbow_in_torso_m", "wrist_in_torso_m"):
-        v = getattr(msg, name)
-        v.x, v.y, v.z = getattr(solution, name)[i, k].tolist()
-    msg.joint_angles_rad[:] = solution.joint_angles_rad[i, k].tolist()
-    msg.ik_branch = int(solution.ik_branch[i, k])
-    msg.limit_distance_rad[:] = solution.limit_distance_rad[i, k].tolist()
-    msg.flags = int(solution.flags[i, k])
-    msg.elbow_miss_m, msg.wrist_miss_m = float(solution.elbow_miss_m[i, k]), float(solution.wrist_miss_m[i, k])
-    msg.elbow_incidence = float(solution.elbow_incidence[i, k])
-    msg.wrist_incidence = float(solution.wrist_incidence[i, k])
-    c = msg.cost
-    c.limit, c.comfort, c.geometry, c.motion = solution.cost[i, k].tolist()
-    c.total = float(solution.total_cost[i, k])
-    msg.plausible = bool(solution.plausible[i, k])
-    if solution.elbow_covariance_m2 is not None:
-        msg.elbow_covariance_m2[:] = solution.elbow_covariance_m2[i, k].ravel().tolist()
-    if solution.wrist_covariance_m2 is not None:
-        msg.wrist_covariance_m2[:] = solution.wrist_covariance_m2[i, k].ravel().tolist()
+def frame_answer(solution: BatchSolution, i: int, k: int) -> Wire:
+    """``SolveFrameResponse`` of frame ``i``: its wire status and its best ``k``
+    candidates, the fields of :func:`candidate_to_proto` read straight from the arrays
+    (one ``tolist`` per array, one ``struct`` call per part; no protobuf objects)."""
+    wire = Wire()
+    status = _STATUS_KEY + _varint(int(solution.status[i]) + 1)
+    wire.raw(status)
+    slots = solution.order[i, :min(int(solution.count[i]), k)].tolist()
+    if not slots:
+        return wire
+    def row(a: np.ndarray) -> list:  # frame i's 4 slots as Python numbers
+        return a[i].tolist()
+
+    e_cam, w_cam, e_torso, w_torso = (row(solution.elbow_in_camera_m), row(solution.wrist_in_camera_m),
+                                      row(solution.elbow_in_torso_m), row(solution.wrist_in_torso_m))
+    q, limit, branch, flags = (row(solution.joint_angles_rad), row(solution.limit_distance_rad),
+                               row(solution.ik_branch), row(solution.flags))
+    e_miss, w_miss, e_inc, w_inc = (row(solution.elbow_miss_m), row(solution.wrist_miss_m),
+                                    row(solution.elbow_incidence), row(solution.wrist_incidence))
+    cost, total, plausible = row(solution.cost), row(solution.total_cost), row(solution.plausible)
+    covariances = solution.elbow_covariance_m2 is not None and solution.wrist_covariance_m2 is not None
+    for s in slots:
+        body = (_HEAD.pack([s, *_ROOT_PAIRS[s], *e_cam[s], *w_cam[s], *e_torso[s], *w_torso[s], *q[s], branch[s],
+                            *limit[s]])
+                + _FLAGS_KEY + _varint(flags[s])
+                + _TAIL.pack([e_miss[s], w_miss[s], e_inc[s], w_inc[s], *cost[s], total[s], int(plausible[s])]))
+        if covariances:
+            body += _COVARIANCES.pack([*solution.elbow_covariance_m2[i, s].ravel().tolist(),
+                                       *solution.wrist_covariance_m2[i, s].ravel().tolist()])
+        wire.raw(_CANDIDATE_KEY + _varint(len(body)) + body)
+    return wire

@@ -9,6 +9,8 @@ Example:
 
 from __future__ import annotations
 
+import logging
+from collections.abc import Iterable
 from concurrent import futures
 from pathlib import Path
 
@@ -18,6 +20,7 @@ from grpc_reflection.v1alpha import reflection
 
 from armpose.api import ArmPose
 from armpose.model.spec import ArmModelSpec
+from armpose.runtime import warm_up
 from armpose.service.servicer import ArmPoseServicer, ServiceLimits
 from armpose_proto.v1 import armpose_service_pb2 as api_pb
 
@@ -30,7 +33,8 @@ def create_server(address: str = "127.0.0.1:0", model: str | Path | ArmModelSpec
                   max_workers: int = DEFAULT_MAX_WORKERS,
                   max_message_bytes: int = ServiceLimits.max_message_bytes,
                   max_batch_frames: int = ServiceLimits.max_batch_frames,
-                  start: bool = True) -> tuple[grpc.Server, int]:
+                  start: bool = True, grpc_options: Iterable[tuple[str, object]] = (),
+                  warm: bool = True) -> tuple[grpc.Server, int]:
     """Build (and by default start) the ArmPose gRPC server.
 
     Args:
@@ -41,6 +45,10 @@ def create_server(address: str = "127.0.0.1:0", model: str | Path | ArmModelSpec
             get RESOURCE_EXHAUSTED from gRPC itself, bigger answers from the servicer.
         max_batch_frames: most frames in a SolveBatch request or a stream chunk.
         start: start the server before returning.
+        grpc_options: extra gRPC server arguments, e.g. ``[("grpc.optimization_target",
+            "latency")]``; they override the message limits and ``grpc.so_reuseport=0``.
+        warm: run the compiled kernels once before serving (:func:`armpose.runtime.warm_up`),
+            so that the first call is not the one that loads them.
 
     Returns:
         The server and the bound port. Health status is SERVING once started; call
@@ -48,11 +56,13 @@ def create_server(address: str = "127.0.0.1:0", model: str | Path | ArmModelSpec
     """
     arm = model if isinstance(model, ArmPose) else ArmPose(model)
     limits = ServiceLimits(max_batch_frames=max_batch_frames, max_message_bytes=max_message_bytes)
-    options = [("grpc.max_receive_message_length", max_message_bytes),
-               ("grpc.max_send_message_length", max_message_bytes),
-               ("grpc.so_reuseport", 0)]
+    # so_reuseport 0: binding a port that another server holds fails instead of sharing it.
+    options = {"grpc.max_receive_message_length": max_message_bytes,
+               "grpc.max_send_message_length": max_message_bytes,
+               "grpc.so_reuseport": 0}
+    options.update(dict(grpc_options))
     server = grpc.server(futures.ThreadPoolExecutor(max_workers=max_workers, thread_name_prefix="armpose-rpc"),
-                         options=options)
+                         options=list(options.items()))
     add_servicer(ArmPoseServicer(arm, limits), server)
     health_servicer = health.HealthServicer()
     health_pb2_grpc.add_HealthServicer_to_server(health_servicer, server)
@@ -61,6 +71,8 @@ def create_server(address: str = "127.0.0.1:0", model: str | Path | ArmModelSpec
     if port == 0:
         raise OSError(f"cannot bind {address}")
     server.health_servicer = health_servicer  # type: ignore[attr-defined]
+    if warm:
+        logging.getLogger("armpose.service").info("kernels warmed up in %.2f s", warm_up(arm.spec))
     if start:
         server.start()
         for name in ("", SERVICE_NAME):

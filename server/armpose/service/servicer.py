@@ -120,11 +120,8 @@ class ArmPoseServicer(api_grpc.ArmPoseServicer):
         if solution.errors:
             err = solution.errors[0]
             raise InvalidInputError(cv.frame_field(err.field, mode), err.reason)
-        k = 1 if request.selection == pb.CANDIDATE_SELECTION_BEST_ONLY else 4
-        resp = api_pb.SolveFrameResponse(status=int(solution.status[0]) + 1)
-        for slot in solution.order[0, :min(int(solution.count[0]), k)].tolist():
-            cv.solution_candidate_to_proto(solution, 0, slot, resp.candidates.add())
-        return resp
+        # Written as wire bytes (no Candidate messages, no SerializeToString).
+        return cv.frame_answer(solution, 0, 1 if request.selection == pb.CANDIDATE_SELECTION_BEST_ONLY else 4)
 
     @unary
     def SolveBatch(self, request, context, call: Call):
@@ -214,7 +211,9 @@ class ArmPoseServicer(api_grpc.ArmPoseServicer):
         spec = self.arm.spec
         arrays, pre, names = cv.arrays_from_proto(frames, camera, n, spec.upper_arm_m if l1 is None else l1,
                                                   spec.forearm_m if l2 is None else l2, rot)
-        inp = BatchInput.build(camera, side=side, **arrays)
+        # The arrays are (N, ...) float64 already (shapes checked by arrays_from_proto);
+        # shared values stay broadcast views instead of being copied N times by build().
+        inp = BatchInput(camera=camera, side=side, **arrays)
         solution = self.arm.solve_arrays(inp, options)
         return solution, cv.merge_errors(solution, pre), names
 
@@ -225,26 +224,21 @@ class ArmPoseServicer(api_grpc.ArmPoseServicer):
         session: TrackSession | None = None
         for request in request_iterator:
             call.check_deadline()
-            if session is None:
+            info = session is None  # the first answer carries the session info
+            if info:
                 if not request.HasField("config"):
                     raise InvalidInputError("config", "required in the first message of the stream")
                 session = TrackSession(self, request.config)
-                resp = api_pb.TrackSequenceResponse()
-                resp.session.decoder, resp.session.lag_frames = session.decoder_name, session.lag
             elif request.HasField("config"):
                 raise InvalidInputError("config", "only allowed in the first message of the stream")
-            else:
-                resp = api_pb.TrackSequenceResponse()
             if request.HasField("frames"):
-                n = session.push(request.frames, resp)
+                answer, n = session.push(request.frames, info)
                 call.frames += n
             else:
-                session.empty(resp)
-            yield resp
+                answer = session.empty(info)
+            yield answer
         if session is not None:
-            resp = api_pb.TrackSequenceResponse()
-            session.finish(resp)
-            yield resp
+            yield session.finish()
 
     @unary
     def CheckMotion(self, request, context, call: Call):

@@ -8,13 +8,16 @@ with decoder ``"single"``) every frame is final at once with its best-ranked slo
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
 
 import numpy as np
 
 from armpose.errors import InvalidInputError
+from armpose.sequence import OnlineDecoder
 from armpose.service import convert as cv
 from armpose.solution import BatchSolution
+from armpose_proto.v1 import armpose_service_pb2 as api_pb
 from armpose_proto.v1 import types_pb2 as pb
 
 DEFAULT_LAG_FRAMES = 5
@@ -51,15 +54,10 @@ class TrackSession:
         self.decoder = None
         if method != "single":
             try:
-                from armpose.sequence import OnlineDecoder
-            except ImportError:
-                method = "single"  # fallback until the sequence module is installed
-            else:
-                try:
-                    self.decoder = OnlineDecoder(spec, method=method, lag=lag)
-                except InvalidInputError as exc:
-                    field = {"method": "config.decoder", "lag": "config.lag_frames"}.get(exc.field, exc.field)
-                    raise InvalidInputError(field, exc.reason) from exc
+                self.decoder = OnlineDecoder(spec, method=method, lag=lag)
+            except InvalidInputError as exc:
+                field = {"method": "config.decoder", "lag": "config.lag_frames"}.get(exc.field, exc.field)
+                raise InvalidInputError(field, exc.reason) from exc
         if self.decoder is not None:
             # The Viterbi costs weigh motion by each candidate's covariance (docs/SEQUENCES.md).
             self.options = replace(self.options, covariance=True)
@@ -71,8 +69,10 @@ class TrackSession:
         self.last_solution: BatchSolution | None = None
         self.chunks: list[tuple[int, BatchSolution, np.ndarray]] = []  # (first frame, solution, timestamps)
 
-    def push(self, frames, resp) -> int:
-        """Solve a chunk, decode it and fill ``resp`` with the rows that are due."""
+    def push(self, frames, info: bool = False):
+        """Solve a chunk and decode it. Returns the answer with the rows that are due (a
+        ``TrackSequenceResponse``, or its :class:`~armpose.service.convert.Wire` bytes
+        with raw-bytes arrays; ``info``: with the session info) and the chunk's frames."""
         n = cv.frame_count(frames)
         k = self.servicer._check_size(n, self.selection)
         if not cv.is_given(frames.timestamps_s):
@@ -93,19 +93,19 @@ class TrackSession:
             rows = (np.arange(first, first + n), best, np.ones(n, bool))
         else:
             rows = _rows(self.decoder.push(solution, t))
-        self._fill(resp, rows, k)
-        for err in errors:
-            cv.error_to_proto(err, resp.errors.add(), names, offset=first)
-        return n
+        return self._answer(rows, k, info, [(err, names, first) for err in errors]), n
 
-    def empty(self, resp) -> None:
-        """Fill ``resp`` with no rows (a message without frames)."""
-        self._fill(resp, _rows([]), 1 if self.selection == pb.CANDIDATE_SELECTION_BEST_ONLY else 4)
+    def empty(self, info: bool = False):
+        """The answer to a message without frames (no rows)."""
+        return self._answer(_rows([]), self._k(), info)
 
-    def finish(self, resp) -> None:
-        """Final rows of every frame not final yet (the client half-closed)."""
+    def finish(self):
+        """The answer at half-close: final rows of every frame not final yet."""
         decisions = self.decoder.finish() if self.decoder is not None else []
-        self._fill(resp, _rows(decisions), 1 if self.selection == pb.CANDIDATE_SELECTION_BEST_ONLY else 4)
+        return self._answer(_rows(decisions), self._k(), False)
+
+    def _k(self) -> int:
+        return 1 if self.selection == pb.CANDIDATE_SELECTION_BEST_ONLY else 4
 
     def _check_times(self, t: np.ndarray) -> None:
         bad = np.flatnonzero(~np.isfinite(t))
@@ -118,39 +118,80 @@ class TrackSession:
             raise InvalidInputError(f"frames.timestamps_s[{i}]",
                                     f"must be strictly increasing over the stream (frame {self.n + i})")
 
-    def _fill(self, resp, rows: tuple[np.ndarray, np.ndarray, np.ndarray], k: int) -> None:
+    def _answer(self, rows: tuple[np.ndarray, np.ndarray, np.ndarray], k: int, info: bool,
+                errors: Sequence[tuple[InvalidInputError, dict[str, str], int]] = ()):
+        """The answer holding ``rows`` (frames, slots, final) and ``errors`` (error, field
+        names, frame offset); drops the chunks whose frames are all final."""
         frames, slots, final = rows
         order = np.lexsort((final, frames))
         frames, slots, final = frames[order], slots[order], final[order]
-        starts = np.array([c[0] for c in self.chunks], dtype=np.int64)
-        which = np.searchsorted(starts, frames, side="right") - 1
-        parts, status, times = [], [], []
-        for c in np.unique(which):
-            sel = which == c
-            first, solution, t = self.chunks[int(c)]
-            local = frames[sel] - first
-            parts.append(cv.candidate_arrays(solution, local,
-                                             cv.ranked_slots(solution, local, k, slots[sel])))
-            status.append(solution.status[local])
-            times.append(t[local])
-        if parts:
-            arrays = cv.concat_candidate_arrays(parts)
-            status_arr, times_arr = np.concatenate(status), np.concatenate(times)
-        else:
-            none = np.zeros(0, np.int64)
-            arrays = (cv.candidate_arrays(self.last_solution, none, np.zeros((0, k), np.int64))
-                      if self.last_solution is not None else {"count": none, "slot": np.zeros((0, k))})
-            status_arr, times_arr = np.zeros(0, np.int8), np.zeros(0)
-        cv.write_array(resp.frame_index, frames, self.packed)
-        cv.write_array(resp.timestamps_s, times_arr, self.packed)
-        cv.write_array(resp.is_final, final.astype(np.int32), self.packed)
-        cv.write_array(resp.status, cv.status_to_proto(status_arr), self.packed)
-        cv.write_array(resp.chosen_slot, slots, self.packed)
-        cv.fill_candidate_arrays(resp.candidates, arrays, k, self.packed)
+        arrays, status, times = self._gather(frames, slots, k)
+        fields = {"frame_index": frames, "timestamps_s": times, "is_final": final.astype(np.int32),
+                  "status": cv.status_to_proto(status), "chosen_slot": slots}
+        answer = (self._message if self.packed else self._wire)(fields, arrays, k, info, errors)
         if final.any():  # frames are finalised in order: drop chunks that are all final
             self.final_upto = max(self.final_upto, int(frames[final].max()) + 1)
         while self.chunks and self.chunks[0][0] + self.chunks[0][1].n <= self.final_upto:
             self.chunks.pop(0)
+        return answer
+
+    def _message(self, fields: dict[str, np.ndarray], arrays: dict[str, np.ndarray], k: int, info: bool,
+                 errors) -> api_pb.TrackSequenceResponse:
+        """The answer with packed arrays, built through protobuf."""
+        answer = api_pb.TrackSequenceResponse()
+        if info:
+            answer.session.decoder, answer.session.lag_frames = self.decoder_name, self.lag
+        for name, arr in fields.items():
+            cv.write_array(getattr(answer, name), arr, True)
+        cv.fill_candidate_arrays(answer.candidates, arrays, k, True)
+        for err, names, offset in errors:
+            cv.error_to_proto(err, answer.errors.add(), names, offset)
+        return answer
+
+    def _wire(self, fields: dict[str, np.ndarray], arrays: dict[str, np.ndarray], k: int, info: bool,
+              errors) -> cv.Wire:
+        """The answer with raw-bytes arrays, written as wire bytes around them (as
+        SolveBatch: one copy when sent)."""
+        answer = cv.Wire()
+        if info:
+            answer.serialized(_FIELDS["session"], api_pb.TrackSessionInfo(decoder=self.decoder_name,
+                                                                          lag_frames=self.lag))
+        for name, arr in fields.items():
+            answer.message(_FIELDS[name], cv.array_wire(arr, _DTYPES[name]))
+        answer.message(_FIELDS["candidates"], cv.candidate_arrays_wire(arrays, k))
+        for err, names, offset in errors:
+            msg = pb.FrameError()
+            cv.error_to_proto(err, msg, names, offset)
+            answer.serialized(_FIELDS["errors"], msg)
+        return answer
+
+    def _gather(self, frames: np.ndarray, slots: np.ndarray, k: int
+                ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
+        """Candidate arrays, core status and timestamps of the sorted rows ``frames``."""
+        if frames.size and self.chunks and frames[0] >= self.chunks[-1][0]:
+            parts = [(self.chunks[-1], frames, slots)]   # the usual case: all rows in the last chunk
+        else:
+            starts = np.array([c[0] for c in self.chunks], dtype=np.int64)
+            which = np.searchsorted(starts, frames, side="right") - 1
+            parts = [(self.chunks[int(c)], frames[which == c], slots[which == c]) for c in np.unique(which)]
+        if not parts:
+            none = np.zeros(0, np.int64)
+            arrays = (cv.candidate_arrays(self.last_solution, none, np.zeros((0, k), np.int64))
+                      if self.last_solution is not None else {"count": none, "slot": np.zeros((0, k))})
+            return arrays, np.zeros(0, np.int8), np.zeros(0)
+        gathered, status, times = [], [], []
+        for (first, solution, t), rows, chosen in parts:
+            local = rows - first
+            gathered.append(cv.candidate_arrays(solution, local, cv.ranked_slots(solution, local, k, chosen)))
+            status.append(solution.status[local])
+            times.append(t[local])
+        if len(parts) == 1:
+            return gathered[0], status[0], times[0]
+        return cv.concat_candidate_arrays(gathered), np.concatenate(status), np.concatenate(times)
+
+
+_FIELDS = {f.name: f.number for f in api_pb.TrackSequenceResponse.DESCRIPTOR.fields}
+_DTYPES = {"frame_index": "<i4", "timestamps_s": "<f8", "is_final": "<i4", "status": "<i4", "chosen_slot": "<i4"}
 
 
 def _rows(decisions) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
