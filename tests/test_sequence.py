@@ -155,6 +155,30 @@ def test_decoders_on_noisy_gestures_beat_single_frames(spec):
     assert top1["viterbi"] > top1["single"] and top1["viterbi"] > top1["greedy"], top1
 
 
+def test_kept_wrist_misses_keep_the_viterbi_on_the_right_branch(spec):
+    """Seeded case (σ = 2 px, seed 21): at frame 44 noise takes the wrist roots of the true
+    (far) elbow branch away. Dropping them (the paper) leaves only the near branch there,
+    and the decoder puts frames 0–66 on it; with ``keep_wrist_misses`` it stays on the
+    far branch. The greedy baseline sees the paper's candidates either way."""
+    from armpose.synthetic import gesture_sequence, random_scene
+
+    recs = {}
+    for keep in (False, True):
+        rng = np.random.default_rng(21)
+        scene = random_scene(rng)
+        t, q = gesture_sequence(rng, spec, 100, 30.0)
+        recs[keep] = solve_sequence(spec, scene, t, q, 2.0, rng,
+                                    options=SolveOptions(pixel_sigma_px=2.0, keep_wrist_misses=keep))
+    dropped, kept = recs[False], recs[True]
+    assert not dropped.solution.valid[44, 2:].any() and kept.solution.valid[44, 2:].any()
+    truth_far = dropped.true_slot[10:66] // 2 == 1
+    assert truth_far.mean() > 0.95
+    far = {k: decode(spec, r.solution, r.timestamps_s, "viterbi")[10:66] // 2 == 1 for k, r in recs.items()}
+    assert far[True].mean() > 0.95 and far[False].mean() < 0.05, far
+    np.testing.assert_array_equal(decode(spec, kept.solution, kept.timestamps_s, "greedy"),
+                                  decode(spec, dropped.solution, dropped.timestamps_s, "greedy"))
+
+
 def test_wrong_runs_classify_misses_by_run_length(spec):
     """Misses of 1, 4 and 12 consecutive frames land in their classes; the classes add
     up to 1 − top-1."""

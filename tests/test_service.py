@@ -200,14 +200,15 @@ def test_track_sequence_rows_in_order_and_final_once(client, scene_data, armpose
 
         dec, ref = OnlineDecoder(spec, "viterbi", 4), []
         for ch in _chunks(scene_data, 16):
-            # The stream solves with covariances for the Viterbi decoder, as should anyone.
+            # The stream solves as the Viterbi decoder wants, as should anyone (docs/SEQUENCES.md).
             sol = armpose_solver.solve_arrays(scene.batch_input(ch["elbow_px"], ch["wrist_px"]),
-                                              SolveOptions(covariance=True))
+                                              SolveOptions(covariance=True, keep_wrist_misses=True))
             ref += [d for d in dec.push(sol, ch["timestamps_s"]) if d.final]
         ref += dec.finish()
         np.testing.assert_array_equal(slots, [d.slot for d in sorted(ref, key=lambda d: d.frame)])
     # Candidates of each row equal the batch solve of the same frames.
-    sol = armpose_solver.solve_arrays(scene.batch_input(scene_data["elbow_px"], scene_data["wrist_px"]))
+    sol = armpose_solver.solve_arrays(scene.batch_input(scene_data["elbow_px"], scene_data["wrist_px"]),
+                                      SolveOptions(keep_wrist_misses=answers[0].decoder == "viterbi"))
     want = _ranked(sol)
     for a in answers:
         assert_close(a.candidates.joint_angles_rad, want["joint_angles_rad"][a.frame_index], EXACT, "stream rows")

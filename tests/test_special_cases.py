@@ -102,6 +102,42 @@ def test_wrist_branch_on_the_wrong_elbow_is_eliminated():
         assert lam_e.shape == (2,)
 
 
+def test_kept_wrist_misses_are_flagged_implausible_and_ranked_last():
+    """With ``keep_wrist_misses`` the slots the paper drops come back, flagged, implausible,
+    after every other candidate, finite, with finite covariances; the other slots and the
+    default (dropping) solve are unchanged; the Pinocchio reference agrees."""
+    from armpose.reference import solve_frame
+
+    scene = Scene(CAM, SHOULDER, yaw_rotation(0.0), L1, L2)
+    q = random_postures(np.random.default_rng(2), SPEC, 400)
+    elbow, wrist = scene.points_in_camera(SPEC, q)
+    inp = scene.batch_input(CAM.project(elbow), CAM.project(wrist))
+    dropped = SOLVER.solve_arrays(inp, EXACT)
+    keep = SolveOptions(pixel_sigma_px=0.0, keep_wrist_misses=True, covariance=True)
+    kept = SOLVER.solve_arrays(inp, keep)
+    new = kept.valid & ~dropped.valid
+    assert new.sum() > 10
+    assert not (dropped.flags & F.WRIST_MISS_KEPT).any()
+    np.testing.assert_array_equal(new, (kept.flags & F.WRIST_MISS_KEPT).astype(bool))
+    flags = kept.flags[new]
+    assert np.all(flags & F.GROSS_MISS) and np.all(flags & F.WRIST_RAY_MISSED) and not kept.plausible[new].any()
+    assert np.all(kept.wrist_miss_m[new] > 0)
+    for i in np.flatnonzero(new.any(axis=1)):
+        n_old = int(dropped.count[i])
+        np.testing.assert_array_equal(kept.order[i, :n_old], dropped.order[i, :n_old])  # the new ones rank last
+        assert set(kept.order[i, n_old:kept.count[i]]) == set(np.flatnonzero(new[i]))
+    for name in ("elbow_in_camera_m", "wrist_in_camera_m", "joint_angles_rad", "total_cost"):
+        np.testing.assert_array_equal(getattr(kept, name)[dropped.valid], getattr(dropped, name)[dropped.valid])
+        assert np.isfinite(getattr(kept, name)).all()
+    assert np.isfinite(kept.elbow_covariance_m2).all() and np.isfinite(kept.wrist_covariance_m2).all()
+    for i in np.flatnonzero(new.any(axis=1))[:10]:
+        ref = solve_frame(SOLVER.kinematics, inp, i, keep)
+        assert sorted(c.slot for c in ref.candidates) == sorted(int(k) for k in kept.order[i, :kept.count[i]])
+        for c in ref.candidates:
+            assert c.flags == kept.flags[i, c.slot], (i, c.slot)
+            assert_close(c.wrist_in_camera_m, kept.wrist_in_camera_m[i, c.slot], 1e-9, "wrist")
+
+
 def test_roots_behind_the_camera_are_rejected():
     shoulder = np.array([0.05, 0.0, 0.2])  # closer to the camera than the upper arm is long
     elbow = shoulder + L1 * np.array([0.0, 0.6, 0.8])

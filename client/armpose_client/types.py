@@ -75,6 +75,7 @@ class SolveOptions:
     weight_comfort: float | None = None
     weight_geometry: float | None = None
     covariance: bool = False
+    keep_wrist_misses: bool = False
 
     def to_proto(self) -> pb.SolveOptions:
         """The armpose.v1.SolveOptions message (only the fields that are set)."""

@@ -131,7 +131,7 @@ def _solve_chunk(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions, def
         _f64(base_from_cam), np.empty(0) if default_q3 is None else _f64(default_q3), pre_status,
         _f64(spec.theta_offset_rad), _f64(spec.lower_rad), _f64(spec.upper_rad), _f64(spec.comfort_q_rad),
         2.0 / float(camera.fx + camera.fy), float(options.pixel_sigma_px), float(options.limit_margin_sigmas),
-        float(options.miss_tolerance_sigmas), float(options.double_root_tol_m),
+        float(options.miss_tolerance_sigmas), bool(options.keep_wrist_misses), float(options.double_root_tol_m),
         float(options.straight_arm_tol_rad), float(options.weight_limit), float(options.weight_comfort),
         float(options.weight_geometry),
         out.status, out.valid, out.elbow_in_camera_m, out.wrist_in_camera_m, out.elbow_in_torso_m,

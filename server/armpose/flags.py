@@ -13,12 +13,14 @@ class CandidateFlag(enum.IntFlag):
     ELBOW_DOUBLE_ROOT = 1 << 0   # Δ ≈ 0 for the elbow: upper arm parallel to the image plane
     WRIST_DOUBLE_ROOT = 1 << 1   # Δ ≈ 0 for the wrist: forearm parallel to the image plane
     ELBOW_RAY_MISSED = 1 << 2    # Δ < 0 for the elbow: closest point used, see elbow_miss_m
-    WRIST_RAY_MISSED = 1 << 3    # Δ < 0 for the wrist (within tolerance): closest point used
+    WRIST_RAY_MISSED = 1 << 3    # Δ < 0 for the wrist: closest point used, see wrist_miss_m
     STRAIGHT_ARM = 1 << 4        # θ4 ≈ 0: humeral rotation unobservable, chosen not measured
     SHOULDER_SINGULAR = 1 << 5   # upper arm along base z: θ1 unobservable, chosen not measured
     OUTSIDE_LIMITS = 1 << 6      # a joint is outside its limits beyond the soft margin
     GROSS_MISS = 1 << 7          # a ray misses its sphere by more than the noise tolerance
     LOW_INCIDENCE = 1 << 8       # a ray is nearly tangent to its sphere: depth poorly determined
+    WRIST_MISS_KEPT = 1 << 9     # the wrist ray misses beyond the tolerance: kept, not dropped as the
+                                 # paper does (SolveOptions.keep_wrist_misses)
 
     @classmethod
     def names(cls, value: int) -> list[str]:

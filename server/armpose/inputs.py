@@ -32,6 +32,12 @@ class SolveOptions:
             angular noise that ``pixel_sigma_px`` causes.
         miss_tolerance_sigmas: a ray may miss its sphere by this many σ (converted to
             metres at the shoulder's depth) and still count as a graze.
+        keep_wrist_misses: keep the slots whose wrist ray misses its sphere by more than
+            the tolerance, as the ray's point closest to the elbow (flagged GROSS_MISS,
+            implausible, ranked by their geometry cost), instead of dropping them as the
+            paper does (SPEC §4.3). The Viterbi decoder wants them: a frame where noise
+            takes the wrist roots of the right elbow branch away would otherwise push a
+            whole stretch of frames onto the other branch.
         double_root_tol_m: half-chord below which the two roots of a sphere are one [m].
         straight_arm_tol_rad: elbow flexion below which θ3 is flagged unobservable [rad].
         min_confidence: keypoints below this confidence make the frame LOW_CONFIDENCE.
@@ -43,6 +49,7 @@ class SolveOptions:
     pixel_sigma_px: float = 1.0
     limit_margin_sigmas: float = 3.0
     miss_tolerance_sigmas: float = 3.0
+    keep_wrist_misses: bool = False
     double_root_tol_m: float = 1e-7
     straight_arm_tol_rad: float = 1e-3
     min_confidence: float = 0.05

@@ -60,6 +60,7 @@ PICK_BITS = (0b0000, 0b1100, 0b0111, 0b1011)
 # CandidateFlag bits.
 ELBOW_DOUBLE_ROOT, WRIST_DOUBLE_ROOT, ELBOW_RAY_MISSED, WRIST_RAY_MISSED = 1, 2, 4, 8
 STRAIGHT_ARM, SHOULDER_SINGULAR, OUTSIDE_LIMITS, GROSS_MISS, LOW_INCIDENCE_BIT = 16, 32, 64, 128, 256
+WRIST_MISS_KEPT = 512
 OK, NO_CANDIDATE = 0, 3  # FrameStatus
 
 
@@ -70,9 +71,9 @@ def _check_constants() -> None:
              (PICK_BITS, tuple(sum(int(p) << j for j, p in enumerate(row)) for row in inverse.BRANCH_PICK)),
              ((OK, NO_CANDIDATE), (int(FrameStatus.OK), int(FrameStatus.NO_CANDIDATE)))]
     flags = (ELBOW_DOUBLE_ROOT, WRIST_DOUBLE_ROOT, ELBOW_RAY_MISSED, WRIST_RAY_MISSED, STRAIGHT_ARM,
-             SHOULDER_SINGULAR, OUTSIDE_LIMITS, GROSS_MISS, LOW_INCIDENCE_BIT)
+             SHOULDER_SINGULAR, OUTSIDE_LIMITS, GROSS_MISS, LOW_INCIDENCE_BIT, WRIST_MISS_KEPT)
     names = ("ELBOW_DOUBLE_ROOT", "WRIST_DOUBLE_ROOT", "ELBOW_RAY_MISSED", "WRIST_RAY_MISSED", "STRAIGHT_ARM",
-             "SHOULDER_SINGULAR", "OUTSIDE_LIMITS", "GROSS_MISS", "LOW_INCIDENCE")
+             "SHOULDER_SINGULAR", "OUTSIDE_LIMITS", "GROSS_MISS", "LOW_INCIDENCE", "WRIST_MISS_KEPT")
     pairs.append((flags, tuple(int(CandidateFlag[name]) for name in names)))
     for mine, theirs in pairs:
         if mine != theirs:
@@ -168,8 +169,8 @@ def solve_frames(start: int, ray_e: np.ndarray, ray_w: np.ndarray, shoulder: np.
                  base_from_cam: np.ndarray, default_q3: np.ndarray, pre_status: np.ndarray,
                  offset: np.ndarray, lower: np.ndarray, upper: np.ndarray, comfort_q: np.ndarray,
                  metres_per_px_per_depth: float, pixel_sigma_px: float, limit_margin_sigmas: float,
-                 miss_tolerance_sigmas: float, double_root_tol_m: float, straight_arm_tol_rad: float,
-                 weight_limit: float, weight_comfort: float, weight_geometry: float,
+                 miss_tolerance_sigmas: float, keep_wrist_misses: bool, double_root_tol_m: float,
+                 straight_arm_tol_rad: float, weight_limit: float, weight_comfort: float, weight_geometry: float,
                  status: np.ndarray, valid: np.ndarray, elbow_in_camera_m: np.ndarray,
                  wrist_in_camera_m: np.ndarray, elbow_in_torso_m: np.ndarray, wrist_in_torso_m: np.ndarray,
                  joint_angles_rad: np.ndarray, ik_branch: np.ndarray, limit_distance_rad: np.ndarray,
@@ -268,7 +269,8 @@ def solve_frames(start: int, ray_e: np.ndarray, ray_w: np.ndarray, shoulder: np.
                 k = 2 * e + w
                 lam_w = w_near if w == 0 else w_far
                 w_ok = w_near_ok if w == 0 else w_far_ok
-                ok = solve and e_ok and w_ok and not (w_missed and w_miss > miss_tol)  # SPEC §4.3
+                beyond = w_missed and w_miss > miss_tol  # SPEC §4.3: the paper drops the slot
+                ok = solve and e_ok and w_ok and (keep_wrist_misses or not beyond)
                 keep = 1.0 if ok else 0.0
                 wx, wy, wz = lam_w * dwx, lam_w * dwy, lam_w * dwz
                 fx0, fy0, fz0 = wx - ex, wy - ey, wz - ez
@@ -364,6 +366,8 @@ def solve_frames(start: int, ray_e: np.ndarray, ray_w: np.ndarray, shoulder: np.
                         bits_out |= GROSS_MISS
                     if e_inc < LOW_INCIDENCE or w_inc < LOW_INCIDENCE:
                         bits_out |= LOW_INCIDENCE_BIT
+                    if beyond:
+                        bits_out |= WRIST_MISS_KEPT
 
                 # Outputs; invalid slots hold zeros (x · 0.0, as the numpy path wrote them).
                 elbow_in_camera_m[row, k, 0] = ex * keep

@@ -72,7 +72,8 @@ def solve_frame(kinematics: ArmModel, inp: BatchInput, index: int, options: Solv
         elbow = lam_e * d_elbow
         wrist_roots, wrist_inc = _roots(d_wrist, elbow, l2, options.double_root_tol_m)
         for w_index, (lam_w, w_double, w_missed, w_miss) in enumerate(wrist_roots):
-            if lam_w <= 0 or (w_missed and w_miss > miss_tol):
+            beyond = w_missed and w_miss > miss_tol  # SPEC §4.3: dropped unless kept
+            if lam_w <= 0 or (beyond and not options.keep_wrist_misses):
                 continue
             wrist = lam_w * d_wrist
             u = base_from_cam @ (elbow - shoulder)
@@ -104,7 +105,7 @@ def solve_frame(kinematics: ArmModel, inp: BatchInput, index: int, options: Solv
             flags = (F.ELBOW_DOUBLE_ROOT * e_double | F.WRIST_DOUBLE_ROOT * w_double | F.ELBOW_RAY_MISSED * e_missed
                      | F.WRIST_RAY_MISSED * w_missed | F.STRAIGHT_ARM * straight | F.SHOULDER_SINGULAR * singular
                      | F.OUTSIDE_LIMITS * (not within[0]) | F.GROSS_MISS * gross
-                     | F.LOW_INCIDENCE * (min(elbow_inc, wrist_inc) < 0.1))
+                     | F.LOW_INCIDENCE * (min(elbow_inc, wrist_inc) < 0.1) | F.WRIST_MISS_KEPT * beyond)
             total = options.weight_limit * limit[0] + options.weight_comfort * comfort[0] + options.weight_geometry * geometry
             slot = 2 * e_index + w_index
             candidates.append(Candidate(

@@ -37,6 +37,7 @@ class CandidateFlag(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     CANDIDATE_FLAG_OUTSIDE_LIMITS: _ClassVar[CandidateFlag]
     CANDIDATE_FLAG_GROSS_MISS: _ClassVar[CandidateFlag]
     CANDIDATE_FLAG_LOW_INCIDENCE: _ClassVar[CandidateFlag]
+    CANDIDATE_FLAG_WRIST_MISS_KEPT: _ClassVar[CandidateFlag]
 
 class FrameStatus(int, metaclass=_enum_type_wrapper.EnumTypeWrapper):
     __slots__ = ()
@@ -70,6 +71,7 @@ CANDIDATE_FLAG_SHOULDER_SINGULAR: CandidateFlag
 CANDIDATE_FLAG_OUTSIDE_LIMITS: CandidateFlag
 CANDIDATE_FLAG_GROSS_MISS: CandidateFlag
 CANDIDATE_FLAG_LOW_INCIDENCE: CandidateFlag
+CANDIDATE_FLAG_WRIST_MISS_KEPT: CandidateFlag
 FRAME_STATUS_UNSPECIFIED: FrameStatus
 FRAME_STATUS_OK: FrameStatus
 FRAME_STATUS_INVALID_INPUT: FrameStatus
@@ -154,7 +156,7 @@ class Rotation3(_message.Message):
     def __init__(self, row_major: _Optional[_Iterable[float]] = ...) -> None: ...
 
 class SolveOptions(_message.Message):
-    __slots__ = ("pixel_sigma_px", "limit_margin_sigmas", "miss_tolerance_sigmas", "double_root_tol_m", "straight_arm_tol_rad", "min_confidence", "weight_limit", "weight_comfort", "weight_geometry", "covariance")
+    __slots__ = ("pixel_sigma_px", "limit_margin_sigmas", "miss_tolerance_sigmas", "double_root_tol_m", "straight_arm_tol_rad", "min_confidence", "weight_limit", "weight_comfort", "weight_geometry", "covariance", "keep_wrist_misses")
     PIXEL_SIGMA_PX_FIELD_NUMBER: _ClassVar[int]
     LIMIT_MARGIN_SIGMAS_FIELD_NUMBER: _ClassVar[int]
     MISS_TOLERANCE_SIGMAS_FIELD_NUMBER: _ClassVar[int]
@@ -165,6 +167,7 @@ class SolveOptions(_message.Message):
     WEIGHT_COMFORT_FIELD_NUMBER: _ClassVar[int]
     WEIGHT_GEOMETRY_FIELD_NUMBER: _ClassVar[int]
     COVARIANCE_FIELD_NUMBER: _ClassVar[int]
+    KEEP_WRIST_MISSES_FIELD_NUMBER: _ClassVar[int]
     pixel_sigma_px: float
     limit_margin_sigmas: float
     miss_tolerance_sigmas: float
@@ -175,7 +178,8 @@ class SolveOptions(_message.Message):
     weight_comfort: float
     weight_geometry: float
     covariance: bool
-    def __init__(self, pixel_sigma_px: _Optional[float] = ..., limit_margin_sigmas: _Optional[float] = ..., miss_tolerance_sigmas: _Optional[float] = ..., double_root_tol_m: _Optional[float] = ..., straight_arm_tol_rad: _Optional[float] = ..., min_confidence: _Optional[float] = ..., weight_limit: _Optional[float] = ..., weight_comfort: _Optional[float] = ..., weight_geometry: _Optional[float] = ..., covariance: _Optional[bool] = ...) -> None: ...
+    keep_wrist_misses: bool
+    def __init__(self, pixel_sigma_px: _Optional[float] = ..., limit_margin_sigmas: _Optional[float] = ..., miss_tolerance_sigmas: _Optional[float] = ..., double_root_tol_m: _Optional[float] = ..., straight_arm_tol_rad: _Optional[float] = ..., min_confidence: _Optional[float] = ..., weight_limit: _Optional[float] = ..., weight_comfort: _Optional[float] = ..., weight_geometry: _Optional[float] = ..., covariance: _Optional[bool] = ..., keep_wrist_misses: _Optional[bool] = ...) -> None: ...
 
 class CostParts(_message.Message):
     __slots__ = ("limit", "comfort", "geometry", "motion", "total")

@@ -136,7 +136,9 @@ def run_compare(spec: ArmModelSpec, n_sequences: int = 8, n_frames: int = 120,
         for sigma in sigmas:
             noise_rng = np.random.default_rng([seed, s, int(round(sigma * 1000))])
             e_px, w_px = add_noise(noise_rng, e_clean, sigma), add_noise(noise_rng, w_clean, sigma)
-            options = SolveOptions(pixel_sigma_px=max(sigma, 1.0))
+            # Wrist misses kept, as the sequence decoders want (docs/SEQUENCES.md); they rank
+            # last, and greedy ignores them.
+            options = SolveOptions(pixel_sigma_px=max(sigma, 1.0), keep_wrist_misses=True)
             inp = scene.batch_input(e_px, w_px)
 
             t0 = time.perf_counter()

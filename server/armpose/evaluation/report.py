@@ -115,8 +115,9 @@ def write_page(page: Path, out: Path, rob: robustness.RobustnessResult | None,
                  compare.markdown(cmp),
                  f"![compare]({rel / 'compare.png'})", "",
                  f"Data: [`compare.csv`]({rel / 'compare.csv'}).", ""]
-        text += ["The *viterbi* / *greedy* rows measure `armpose.sequence` as it stood in the working "
-                 "tree when this page was generated; that module is developed separately (issue 4).", ""]
+        text += ["Every ArmPose row solves with `keep_wrist_misses=True`, as the sequence decoders want "
+                 "(the kept slots rank last and *greedy* ignores them); the *viterbi* / *greedy* rows are "
+                 "`armpose.sequence` as described in [SEQUENCES.md](SEQUENCES.md).", ""]
         if cmp.notes:
             text += ["Notes:", ""] + [f"- {n}" for n in cmp.notes] + [""]
     page.parent.mkdir(parents=True, exist_ok=True)

@@ -6,17 +6,22 @@ Methods of :func:`decode`:
 - ``"greedy"``: the paper's trajectory building (:mod:`armpose.sequence.greedy`);
 - ``"viterbi"``: global second-order decoding (:mod:`armpose.sequence.viterbi`), costs
   in :mod:`armpose.sequence.costs` and :mod:`armpose.sequence.kalman`. Give it a solution
-  solved with ``SolveOptions(covariance=True)``: the candidates' covariances tell it how
-  much of the apparent motion is keypoint noise.
+  solved with ``SolveOptions(covariance=True, keep_wrist_misses=True)``: the candidates'
+  covariances tell it how much of the apparent motion is keypoint noise, and the kept
+  wrist misses keep the right branch available on frames where noise takes its wrist
+  roots away (the greedy baseline ignores them, as the paper does).
 
 :class:`OnlineDecoder` runs the Viterbi decoder on a stream with a fixed lag.
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from armpose.errors import InvalidInputError
+from armpose.flags import CandidateFlag
 from armpose.model.spec import ArmModelSpec
 from armpose.sequence.costs import DecoderWeights, MotionCost, candidate_arrays, frames_with_candidates
 from armpose.sequence.greedy import greedy
@@ -66,8 +71,10 @@ def decode(spec: ArmModelSpec, solution: BatchSolution, timestamps_s: np.ndarray
     if method == "single":
         return np.where(solution.count > 0, solution.order[:, 0], -1).astype(np.int64)
     w = weights or DecoderWeights()
-    if method == "greedy":
-        return greedy(frames_with_candidates(solution, t, w), solution.n)
+    if method == "greedy":  # the paper's candidate set: wrist misses beyond tolerance dropped (SPEC §4.3)
+        kept = (solution.flags & np.uint32(CandidateFlag.WRIST_MISS_KEPT)) != 0
+        paper = replace(solution, valid=solution.valid & ~kept) if kept.any() else solution
+        return greedy(frames_with_candidates(paper, t, w), solution.n)
     frames = candidate_arrays(solution, t, w)
     lattice = Lattice(MotionCost(spec, w))
     lattice.extend(frames)

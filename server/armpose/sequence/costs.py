@@ -35,6 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from armpose.flags import CandidateFlag
 from armpose.model.spec import ArmModelSpec
 from armpose.sequence import kernels
 from armpose.sequence.joint_space import BRANCH_SIGNS, aligned_difference, observability, sum_last
@@ -58,6 +59,9 @@ class DecoderWeights:
         process_accel_fraction: the filters' acceleration std as a fraction of each
             joint's acceleration limit (white noise over a 1/30 s correlation time).
         min_sigma_rad: floor of the joint measurement noise [rad].
+        kept_miss: weight of the squared miss, in tolerances, of a kept wrist miss
+            (``SolveOptions(keep_wrist_misses=True)``, flag WRIST_MISS_KEPT); 4.5 is the
+            Gaussian negative log-likelihood of the miss when the tolerance is 3 σ.
     """
 
     limit: float = 100.0
@@ -71,6 +75,7 @@ class DecoderWeights:
     kalman: float = 1.0
     process_accel_fraction: float = 0.03
     min_sigma_rad: float = 0.01
+    kept_miss: float = 4.5
 
 
 @dataclass
@@ -137,9 +142,12 @@ class CandidateArrays:
 
 def unary_costs(solution: BatchSolution, weights: DecoderWeights) -> np.ndarray:
     """(N, 4) unary cost per candidate (inf where invalid)."""
-    comfort = solution.cost[..., 1]
+    comfort, geometry = solution.cost[..., 1], solution.cost[..., 2]
     unary = (weights.limit * solution.cost[..., 0] + weights.comfort * comfort
-             + weights.comfort_squared * comfort**2 + weights.geometry * solution.cost[..., 2])
+             + weights.comfort_squared * comfort**2 + weights.geometry * geometry)
+    kept = (solution.flags & np.uint32(CandidateFlag.WRIST_MISS_KEPT)) != 0
+    if kept.any():  # a wrist miss beyond the tolerance: its geometry cost is the miss in tolerances
+        unary = unary + np.where(kept, weights.kept_miss * geometry**2, 0.0)
     return np.where(solution.valid, unary, np.inf)
 
 

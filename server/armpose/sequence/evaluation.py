@@ -44,11 +44,12 @@ def solve_sequence(spec: ArmModelSpec, scene: Scene, timestamps_s: np.ndarray, q
                    rng: np.random.Generator, options: SolveOptions | None = None,
                    covariance: bool = True) -> SyntheticSequence:
     """Project a joint trajectory, add Gaussian pixel noise σ [px], solve (telling the solver
-    ``pixel_sigma_px = σ``, with covariances unless ``covariance`` is False), label the truth."""
+    ``pixel_sigma_px = σ``, keeping wrist misses as the sequence decoders want, with
+    covariances unless ``covariance`` is False), label the truth."""
     elbow, wrist = scene.points_in_camera(spec, q)
     elbow_px = add_noise(rng, scene.camera.project(elbow), sigma_px)
     wrist_px = add_noise(rng, scene.camera.project(wrist), sigma_px)
-    opts = options or SolveOptions(pixel_sigma_px=sigma_px)
+    opts = options or SolveOptions(pixel_sigma_px=sigma_px, keep_wrist_misses=True)
     inp = scene.batch_input(elbow_px, wrist_px)
     sol = solve_batch(spec, inp, replace(opts, covariance=covariance))
     err = 0.5 * (np.linalg.norm(sol.elbow_in_camera_m - elbow[:, None], axis=-1)

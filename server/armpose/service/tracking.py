@@ -59,8 +59,9 @@ class TrackSession:
                 field = {"method": "config.decoder", "lag": "config.lag_frames"}.get(exc.field, exc.field)
                 raise InvalidInputError(field, exc.reason) from exc
         if self.decoder is not None:
-            # The Viterbi costs weigh motion by each candidate's covariance (docs/SEQUENCES.md).
-            self.options = replace(self.options, covariance=True)
+            # The Viterbi costs weigh motion by each candidate's covariance, and it needs the
+            # wrist misses the paper drops (docs/SEQUENCES.md).
+            self.options = replace(self.options, covariance=True, keep_wrist_misses=True)
         self.decoder_name = method
         self.lag = lag if self.decoder is not None else 0
         self.n = 0
