@@ -123,6 +123,7 @@ def test_deadlines(client):
 def test_track_sequence_errors(client, server_port):
     one = dict(elbow_px=[[900.0, 700.0]], wrist_px=[[880.0, 860.0]], timestamps_s=[0.0], shoulder_in_camera_m=SHOULDER)
     _fails(grpc.StatusCode.INVALID_ARGUMENT, "config.decoder", lambda: list(client.track(CAM, [one], decoder="magic")))
+    _fails(grpc.StatusCode.INVALID_ARGUMENT, "config.decoder", lambda: list(client.track(CAM, [one], decoder="greedy")))
     again = dict(one, timestamps_s=[0.0])
     _fails(grpc.StatusCode.INVALID_ARGUMENT, "frames.timestamps_s[0]", lambda: list(client.track(CAM, [one, again])))
     no_times = {k: v for k, v in one.items() if k != "timestamps_s"}

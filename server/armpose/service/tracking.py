@@ -21,7 +21,7 @@ from armpose_proto.v1 import armpose_service_pb2 as api_pb
 from armpose_proto.v1 import types_pb2 as pb
 
 DEFAULT_LAG_FRAMES = 5
-DECODERS = ("viterbi", "greedy", "single")
+DECODERS = ("viterbi", "single")
 
 
 class TrackSession:
@@ -48,6 +48,9 @@ class TrackSession:
         self.selection = config.selection
         self.packed = config.response_encoding == pb.ARRAY_ENCODING_PACKED
         method = config.decoder or "viterbi"
+        if method == "greedy":
+            raise InvalidInputError("config.decoder", "'greedy' needs the whole sequence and cannot stream: "
+                                    "use 'viterbi' or 'single', or decode offline (armpose.sequence.decode)")
         if method not in DECODERS:
             raise InvalidInputError("config.decoder", f"must be one of {DECODERS}, got {method!r}")
         lag = int(config.lag_frames) if config.HasField("lag_frames") else DEFAULT_LAG_FRAMES
