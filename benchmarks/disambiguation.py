@@ -21,6 +21,9 @@ Usage::
     python benchmarks/disambiguation.py [--sequences 100] [--frames 100] [--seed 0]
     python benchmarks/disambiguation.py --speed [--sequences 100] [--frames 100] [--repeats 5]
 
+``--lags 0,5,15`` measures the online decoder instead: top-1 of its final decisions for
+each fixed lag (frames pushed in chunks of ``--chunk``), next to the whole-sequence decoder.
+
 ``--speed`` measures throughput instead, side by side in one run (medians over
 ``--repeats``, frames/s over all sequences, one call per sequence): ``solve_batch`` without
 and with covariances, ``decode(..., "viterbi")`` of whole sequences and
@@ -106,6 +109,33 @@ def speed(sequences: int, frames: int, seed: int, fps: float, repeats: int = 5, 
     return {k: total / float(np.median(v)) for k, v in times.items()}
 
 
+def online(sequences: int, frames: int, seed: int, fps: float, sigmas, lags, chunk: int) -> dict:
+    """Top-1 {σ: {lag or "whole": fraction}} of the online decoder's final decisions."""
+    from armpose.sequence import OnlineDecoder
+
+    spec = load_model()
+    out = {}
+    bar = tqdm(total=len(sigmas) * sequences, desc="sequences", unit="seq", file=sys.stderr)
+    for sigma in sigmas:
+        hits = {lag: 0 for lag in lags} | {"whole": 0}
+        for i in range(sequences):
+            rec = gesture_recording(spec, seed + i, n_frames=frames, fps=fps, sigma_px=sigma)
+            n = rec.solution.n
+            for lag in lags:
+                dec, final = OnlineDecoder(spec, "viterbi", lag=lag), np.full(n, -1)
+                for a in range(0, n, chunk):
+                    decisions = dec.push(_take(rec.solution, a, a + chunk), rec.timestamps_s[a:a + chunk])
+                    for d in decisions + (dec.finish() if a + chunk >= n else []):
+                        if d.final:
+                            final[d.frame] = d.slot
+                hits[lag] += int(np.sum(final == rec.true_slot))
+            hits["whole"] += int(np.sum(decode(spec, rec.solution, rec.timestamps_s, "viterbi") == rec.true_slot))
+            bar.update()
+        out[sigma] = {k: v / (sequences * frames) for k, v in hits.items()}
+    bar.close()
+    return out
+
+
 def _take(sol, lo: int, hi: int):
     """Frames [lo, hi) of a BatchSolution."""
     import dataclasses
@@ -145,6 +175,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--fps", type=float, default=30.0, help="frame rate [Hz] (default 30)")
     p.add_argument("--sigmas", type=str, default=",".join(str(s) for s in SIGMAS), help="comma-separated σ [px]")
     p.add_argument("--speed", action="store_true", help="measure throughput instead of accuracy")
+    p.add_argument("--lags", type=str, default="", help="comma-separated fixed lags: measure the online decoder")
+    p.add_argument("--chunk", type=int, default=10, help="frames per push with --lags (default 10)")
     p.add_argument("--repeats", type=int, default=5, help="repeats of each --speed measurement (default 5)")
     args = p.parse_args(argv)
     t0 = time.perf_counter()
@@ -157,7 +189,17 @@ def main(argv: list[str] | None = None) -> int:
         extra = fps["solve_batch(covariance=False)"] / fps["solve_batch(covariance=True)"] - 1
         print(f"  covariance cost / plain solve: {extra:.2f}")
         return 0
-    results = run(args.sequences, args.frames, args.seed, args.fps, [float(s) for s in args.sigmas.split(",")])
+    sigmas = [float(s) for s in args.sigmas.split(",")]
+    if args.lags:
+        lags = [int(x) for x in args.lags.split(",")]
+        res = online(args.sequences, args.frames, args.seed, args.fps, sigmas, lags, args.chunk)
+        print(f"online Viterbi, final decisions, chunks of {args.chunk} frames; top-1 "
+              f"({args.sequences} sequences × {args.frames} frames, seeds {args.seed}..{args.seed + args.sequences - 1})")
+        print(f"{'σ [px]':>7} | " + " | ".join(f"{'lag ' + str(g):>8}" for g in lags) + f" | {'whole':>8}")
+        for sigma, r in res.items():
+            print(f"{sigma:7.1f} | " + " | ".join(f"{100 * r[g]:7.1f}%" for g in lags) + f" | {100 * r['whole']:7.1f}%")
+        return 0
+    results = run(args.sequences, args.frames, args.seed, args.fps, sigmas)
     last = args.seed + args.sequences - 1
     print(f"{args.sequences} sequences × {args.frames} frames at {args.fps:g} fps, seeds {args.seed}..{last}")
     print(table(results))
