@@ -40,11 +40,11 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from armpose import inverse, ranking
 from armpose.flags import CandidateFlag, FrameStatus
+from armpose.jit import jit
 
 TWO_PI = 2.0 * math.pi
 INV_TWO_PI = 1.0 / TWO_PI
@@ -83,13 +83,7 @@ def _check_constants() -> None:
 _check_constants()
 
 
-def _jit(fn):
-    """``numba.njit(cache=True, nogil=True)``; without caching when numba finds no writable
-    cache directory (neither ``__pycache__`` here, ``NUMBA_CACHE_DIR`` nor the user cache)."""
-    try:
-        return numba.njit(cache=True, nogil=True)(fn)
-    except RuntimeError:  # "cannot cache function ...: no locator available"
-        return numba.njit(cache=False, nogil=True)(fn)
+_jit = jit()
 
 
 @_jit

@@ -31,10 +31,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from armpose import inverse
+from armpose.jit import jit
 from armpose.sequence import joint_space
 
 INF = math.inf
@@ -58,14 +58,7 @@ def _check_constants() -> None:
 _check_constants()
 
 
-def _jit(fn):
-    """``numba.njit(cache=True, nogil=True, error_model="numpy")``; without caching when numba
-    finds no writable cache directory (neither ``__pycache__`` here, ``NUMBA_CACHE_DIR``
-    nor the user cache)."""
-    try:
-        return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
-    except RuntimeError:  # "cannot cache function ...: no locator available"
-        return numba.njit(cache=False, nogil=True, error_model="numpy")(fn)
+_jit = jit(error_model="numpy")  # x / 0 gives ±inf or NaN, as in numpy
 
 
 @_jit
