@@ -108,6 +108,12 @@ class BatchSolution:
     wrist_covariance_m2: np.ndarray | None = None  # (N, 4, 3, 3)
 
     @property
+    def wrist_miss_kept(self) -> np.ndarray:
+        """(N, 4) bool: slots kept although their wrist ray misses beyond the tolerance
+        (``SolveOptions.keep_wrist_misses``, flag WRIST_MISS_KEPT); the paper drops them."""
+        return (self.flags & np.uint32(CandidateFlag.WRIST_MISS_KEPT)) != 0
+
+    @property
     def n(self) -> int:
         """Number of frames."""
         return int(self.status.shape[0])

@@ -21,7 +21,6 @@ from dataclasses import replace
 import numpy as np
 
 from armpose.errors import InvalidInputError
-from armpose.flags import CandidateFlag
 from armpose.model.spec import ArmModelSpec
 from armpose.sequence.costs import DecoderWeights, MotionCost, candidate_arrays, frames_with_candidates
 from armpose.sequence.greedy import greedy
@@ -72,7 +71,7 @@ def decode(spec: ArmModelSpec, solution: BatchSolution, timestamps_s: np.ndarray
         return np.where(solution.count > 0, solution.order[:, 0], -1).astype(np.int64)
     w = weights or DecoderWeights()
     if method == "greedy":  # the paper's candidate set: wrist misses beyond tolerance dropped (SPEC §4.3)
-        kept = (solution.flags & np.uint32(CandidateFlag.WRIST_MISS_KEPT)) != 0
+        kept = solution.wrist_miss_kept
         paper = replace(solution, valid=solution.valid & ~kept) if kept.any() else solution
         return greedy(frames_with_candidates(paper, t, w), solution.n)
     frames = candidate_arrays(solution, t, w)

@@ -35,7 +35,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armpose.flags import CandidateFlag
 from armpose.model.spec import ArmModelSpec
 from armpose.sequence import kernels
 from armpose.sequence.joint_space import BRANCH_SIGNS, aligned_difference, observability, sum_last
@@ -145,7 +144,7 @@ def unary_costs(solution: BatchSolution, weights: DecoderWeights) -> np.ndarray:
     comfort, geometry = solution.cost[..., 1], solution.cost[..., 2]
     unary = (weights.limit * solution.cost[..., 0] + weights.comfort * comfort
              + weights.comfort_squared * comfort**2 + weights.geometry * geometry)
-    kept = (solution.flags & np.uint32(CandidateFlag.WRIST_MISS_KEPT)) != 0
+    kept = solution.wrist_miss_kept
     if kept.any():  # a wrist miss beyond the tolerance: its geometry cost is the miss in tolerances
         unary = unary + np.where(kept, weights.kept_miss * geometry**2, 0.0)
     return np.where(solution.valid, unary, np.inf)
