@@ -106,7 +106,7 @@ class IterativeBaseline:
         spec: the arm model (limits, comfort posture).
         camera: intrinsics (distortion ignored).
         shoulder_in_camera_m: (3,) known shoulder centre [m].
-        rotation_camera_body: (3, 3) body frame in the camera (as in :class:`BatchInput`).
+        R_camera_body: (3, 3) body frame in the camera (as in :class:`BatchInput`).
         upper_arm_m, forearm_m: segment lengths [m].
         side: ``"right"`` or ``"left"`` (the left arm is the mirrored right-arm model).
         settings: LM settings.
@@ -114,13 +114,13 @@ class IterativeBaseline:
     """
 
     def __init__(self, spec: ArmModelSpec, camera: Camera, shoulder_in_camera_m: np.ndarray,
-                 rotation_camera_body: np.ndarray, upper_arm_m: float, forearm_m: float,
+                 R_camera_body: np.ndarray, upper_arm_m: float, forearm_m: float,
                  side: str = "right", settings: LMSettings = LMSettings(), seed: int = 0):
         self.spec = spec
         self.camera = camera
         self.shoulder = np.asarray(shoulder_in_camera_m, dtype=float)
         mirror = MIRROR_LATERAL if side == "left" else np.eye(3)
-        self.camera_from_torso = np.asarray(rotation_camera_body, dtype=float) @ mirror
+        self.camera_from_torso = np.asarray(R_camera_body, dtype=float) @ mirror
         self.arm: PinocchioArm = ArmModel(spec).arm(upper_arm_m, forearm_m)
         self.lower, self.upper = self.arm.lower.copy(), self.arm.upper.copy()
         self.span = self.upper - self.lower
@@ -132,7 +132,7 @@ class IterativeBaseline:
     def from_scene(cls, spec: ArmModelSpec, scene, settings: LMSettings = LMSettings(),
                    seed: int = 0) -> "IterativeBaseline":
         """Build from an :class:`armpose.synthetic.Scene`."""
-        return cls(spec, scene.camera, scene.shoulder_in_camera_m, scene.rotation_camera_body,
+        return cls(spec, scene.camera, scene.shoulder_in_camera_m, scene.R_camera_body,
                    scene.upper_arm_m, scene.forearm_m, scene.side, settings, seed)
 
     # -- model -----------------------------------------------------------------------
@@ -146,12 +146,12 @@ class IterativeBaseline:
         """(2, 3) ∂(u, v)/∂X of the pinhole projection at camera point p [px/m]."""
         c = self.camera
         x, y, z = p
-        return np.array([[c.fx / z, c.skew / z, -(c.fx * x + c.skew * y) / z**2],
-                         [0.0, c.fy / z, -c.fy * y / z**2]])
+        return np.array([[c.fx_px / z, c.skew_px / z, -(c.fx_px * x + c.skew_px * y) / z**2],
+                         [0.0, c.fy_px / z, -c.fy_px * y / z**2]])
 
     def _project(self, p: np.ndarray) -> np.ndarray:
         c = self.camera
-        return np.array([(c.fx * p[0] + c.skew * p[1]) / p[2] + c.cx, c.fy * p[1] / p[2] + c.cy])
+        return np.array([(c.fx_px * p[0] + c.skew_px * p[1]) / p[2] + c.cx_px, c.fy_px * p[1] / p[2] + c.cy_px])
 
     def residuals(self, q: np.ndarray, observed_px: np.ndarray, q_prev: np.ndarray | None = None
                   ) -> tuple[np.ndarray, np.ndarray]:

@@ -189,7 +189,7 @@ def _unary(client, arm, camera, common, scene, elbow_px, wrist_px, calls: int, r
     req = SolveRequest(scene.camera, [Frame(elbow_px[0], wrist_px[0],
                                             Shoulder("position", position_in_camera_m=scene.shoulder_in_camera_m))],
                        upper_arm_m=scene.upper_arm_m, forearm_m=scene.forearm_m,
-                       rotation_camera_body=scene.rotation_camera_body)
+                       rotation_camera_body=scene.R_camera_body)
     got = _median_latencies({
         "service": lambda i: client.solve_frame(camera, elbow_px[i % 1000], wrist_px[i % 1000], **common),
         "floor": lambda i: client.health(),
@@ -310,8 +310,8 @@ def main() -> None:
     tune_allocator()  # the library figures get the server's allocator setting
     spec, scene, t, elbow_px, wrist_px = _data(max(args.frames, args.stream_frames))
     arm = ArmPose(spec)
-    camera = Camera(scene.camera.fx, scene.camera.fy, scene.camera.cx, scene.camera.cy)
-    common = dict(shoulder_in_camera_m=scene.shoulder_in_camera_m, rotation_camera_body=scene.rotation_camera_body,
+    camera = Camera(scene.camera.fx_px, scene.camera.fy_px, scene.camera.cx_px, scene.camera.cy_px)
+    common = dict(shoulder_in_camera_m=scene.shoulder_in_camera_m, rotation_camera_body=scene.R_camera_body,
                   upper_arm_m=scene.upper_arm_m, forearm_m=scene.forearm_m)
     if args.in_process:
         real, port, echo, echo_port = _servers(MAX_BYTES)

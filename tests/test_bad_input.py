@@ -32,8 +32,8 @@ def request(**frame_changes):
     (dict(wrist_px=[[880, 860], [np.inf, 0], [880, 860]]), "wrist_px"),
     (dict(shoulder_in_camera_m=[[-0.1, 0.05, 2.5], [0, 0, -1.0], [-0.1, 0.05, 2.5]]), "shoulder"),
     (dict(shoulder_in_camera_m=[[-0.1, 0.05, 2.5], [0, 0, 0.0], [-0.1, 0.05, 2.5]]), "shoulder"),
-    (dict(rotation_camera_body=[np.eye(3), 2 * np.eye(3), np.eye(3)]), "torso_rotation"),
-    (dict(rotation_camera_body=[np.eye(3), np.diag([1.0, 1.0, -1.0]), np.eye(3)]), "torso_rotation"),
+    (dict(R_camera_body=[np.eye(3), 2 * np.eye(3), np.eye(3)]), "R_camera_body"),
+    (dict(R_camera_body=[np.eye(3), np.diag([1.0, 1.0, -1.0]), np.eye(3)]), "R_camera_body"),
     (dict(wrist_confidence=[1, 1.5, 1]), "wrist_confidence"),
 ])
 def test_one_bad_frame_is_reported_and_the_others_answered(value, field):
@@ -51,12 +51,12 @@ def test_one_bad_frame_is_reported_and_the_others_answered(value, field):
 
 
 @pytest.mark.parametrize("camera, field", [
-    (dict(fx=0), "camera.fx"), (dict(fy=-3), "camera.fy"), (dict(cx=np.nan), "camera.cx"),
+    (dict(fx_px=0), "camera.fx_px"), (dict(fy_px=-3), "camera.fy_px"), (dict(cx_px=np.nan), "camera.cx_px"),
     (dict(distortion=(0.1, 0.2, 0.3)), "camera.distortion"),
 ])
 def test_bad_camera(camera, field):
     with pytest.raises(InvalidInputError) as info:
-        Camera(**{**dict(fx=1400, fy=1400, cx=960, cy=540), **camera})
+        Camera(**{**dict(fx_px=1400, fy_px=1400, cx_px=960, cy_px=540), **camera})
     assert info.value.field == field
 
 
@@ -64,7 +64,7 @@ def test_bad_camera(camera, field):
     ('{"camera": ', "<json>"),
     ("[]", "<root>"),
     ('{"frames": []}', "camera"),
-    (json.dumps({**request(), "camera": {"fx": 1400, "fy": 1400, "cx": 960}}), "camera.cy"),
+    (json.dumps({**request(), "camera": {"fx": 1400, "fy": 1400, "cx": 960}}), "camera.cy_px"),
     (json.dumps(request(elbow_px=[900])), "frames[1].elbow_px"),
     (json.dumps(request(elbow_px=[900, "x"])), "frames[1].elbow_px[1]"),
     (json.dumps(request(shoulder={"pixel_px": [900, 560]})), "frames[1].shoulder.depth_m"),
@@ -73,6 +73,11 @@ def test_bad_camera(camera, field):
     (json.dumps({**request(), "options": {"pixel_sigma_px": -1}}), "options.pixel_sigma_px"),
     (json.dumps({**request(), "options": {"sigma": 1}}), "options.sigma"),
     (json.dumps({**request(), "side": "middle"}), "side"),
+    (json.dumps({**request(), "camera": {"fx": 1400, "fx_px": 1400, "fy": 1400, "cx": 960, "cy": 540}}),
+     "camera.fx_px"),
+    (json.dumps({**request(), "R_camera_body": np.eye(3).tolist(), "torso_rotation": np.eye(3).tolist()}),
+     "R_camera_body"),
+    (json.dumps({**request(), "R_camera_body": [[1, 0, 0], [0, 1, 0], [0, 0, "x"]]}), "R_camera_body[2][2]"),
 ])
 def test_bad_json_names_the_field(text, field):
     with pytest.raises(InvalidInputError) as info:
@@ -112,3 +117,16 @@ def test_cli_frame_error_keeps_other_frames():
     assert statuses == ["OK", "INVALID_INPUT", "OK"]
     assert doc["frames"][1]["error"]["field"] == "frames[1].shoulder"
     assert doc["frames"][0]["candidates"]
+
+
+def test_json_reads_the_unit_names_and_the_older_ones_alike():
+    """``fx_px``... and ``R_camera_body`` are the JSON keys; ``fx``... and ``torso_rotation``
+    (their names before they carried units) still read to the same request."""
+    rot = [[0.0, 0.0, 1.0], [0.0, -1.0, 0.0], [1.0, 0.0, 0.0]]
+    new = {"camera": {"fx_px": 1400, "fy_px": 1390, "cx_px": 960, "cy_px": 540, "skew_px": 1.5,
+                      "width_px": 1920, "height_px": 1080}, "R_camera_body": rot, "frames": [GOOD]}
+    old = {"camera": {"fx": 1400, "fy": 1390, "cx": 960, "cy": 540, "skew": 1.5, "width": 1920, "height": 1080},
+           "torso_rotation": rot, "frames": [{**GOOD, "torso_rotation": rot}]}
+    a, b = loads_request(json.dumps(new)), loads_request(json.dumps(old))
+    assert a.camera == b.camera == Camera(1400, 1390, 960, 540, 1.5, (), 1920, 1080)
+    assert np.array_equal(a.R_camera_body, b.R_camera_body) and np.array_equal(b.frames[0].R_camera_body, rot)

@@ -17,9 +17,9 @@ def _points(n=200, seed=0):
 
 @pytest.mark.parametrize("camera", [
     Camera(1400, 1400, 960, 540),
-    Camera(1200, 1250, 950, 530, skew=2.0),
+    Camera(1200, 1250, 950, 530, skew_px=2.0),
     Camera(1400, 1390, 960, 540, distortion=(-0.12, 0.03, 0.001, -0.0005, 0.0)),
-    Camera(1400, 1400, 960, 540, skew=1.0, distortion=(0.05, -0.01, 0.0, 0.0)),
+    Camera(1400, 1400, 960, 540, skew_px=1.0, distortion=(0.05, -0.01, 0.0, 0.0)),
 ])
 def test_project_then_ray_round_trip(camera):
     pts = _points()
@@ -30,7 +30,7 @@ def test_project_then_ray_round_trip(camera):
 
 
 def test_rays_are_k_inverse_without_distortion():
-    cam = Camera(1300, 1310, 955, 545, skew=3.0)
+    cam = Camera(1300, 1310, 955, 545, skew_px=3.0)
     px = np.array([[100.0, 200.0], [960.0, 540.0], [1800.0, 1000.0]])
     homog = np.column_stack([px, np.ones(3)])
     assert_close(cam.pixels_to_rays(px), (np.linalg.inv(cam.matrix) @ homog.T).T, 1e-15, "K⁻¹ (u, v, 1)")
@@ -45,8 +45,8 @@ def test_batch_shapes():
 def test_filestorage_round_trip_and_opencv_reads_it(tmp_path):
     import cv2
 
-    cam = Camera(1412.5, 1409.0, 958.2, 541.7, skew=0.5, distortion=(-0.1, 0.02, 0.001, 0.002, -0.003),
-                 width=1920, height=1080)
+    cam = Camera(1412.5, 1409.0, 958.2, 541.7, skew_px=0.5, distortion=(-0.1, 0.02, 0.001, 0.002, -0.003),
+                 width_px=1920, height_px=1080)
     path = tmp_path / "calib.yaml"
     cam.save(path)
     assert Camera.load(path) == cam

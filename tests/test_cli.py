@@ -30,9 +30,9 @@ def synthetic_request(n=5, seed=0):
     pe, pw = scene.camera.project(elbow), scene.camera.project(wrist)
     cam = scene.camera
     return {
-        "camera": {"fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy},
+        "camera": {"fx": cam.fx_px, "fy": cam.fy_px, "cx": cam.cx_px, "cy": cam.cy_px},
         "upper_arm_m": scene.upper_arm_m, "forearm_m": scene.forearm_m,
-        "torso_rotation": scene.rotation_camera_body.tolist(),
+        "torso_rotation": scene.R_camera_body.tolist(),
         "options": {"pixel_sigma_px": 0.0},
         "frames": [{"elbow_px": pe[i].tolist(), "wrist_px": pw[i].tolist(),
                     "shoulder": {"position_in_camera_m": scene.shoulder_in_camera_m.tolist()}} for i in range(n)],

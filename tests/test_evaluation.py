@@ -26,7 +26,7 @@ def small_study(spec):
 
 def test_paper_scene_has_the_papers_proportions(spec):
     scene = robustness.paper_scene(spec)
-    f, z = scene.camera.fx, scene.shoulder_in_camera_m[2]
+    f, z = scene.camera.fx_px, scene.shoulder_in_camera_m[2]
     assert abs(scene.upper_arm_m * f / z - 100) < 1, "upper arm ~100 px"
     assert abs(0.09 * f / z - 30) < 1, "a 9 cm arm is ~30 px thick"
 

@@ -34,7 +34,7 @@ STRAIGHT = {  # elbow flexion q4 = s², s from 0.7 to −0.7: straight arm mid-w
 
 
 def scene() -> Scene:
-    cam = Camera(fx=1400, fy=1400, cx=960, cy=540, width=1920, height=1080)
+    cam = Camera(fx_px=1400, fy_px=1400, cx_px=960, cy_px=540, width_px=1920, height_px=1080)
     return Scene(cam, np.array([-0.18, -0.3, 2.5]), yaw_rotation(0.0), 0.30, 0.27)
 
 
@@ -113,7 +113,7 @@ def low_confidence_solution(spec, seq, frames):
     conf = np.ones(len(elbow_px))
     conf[list(frames)] = 0.0
     inp = BatchInput.build(sc.camera, elbow_px, wrist_px, sc.shoulder_in_camera_m, sc.upper_arm_m, sc.forearm_m,
-                           rotation_camera_body=sc.rotation_camera_body, wrist_confidence=conf)
+                           R_camera_body=sc.R_camera_body, wrist_confidence=conf)
     return solve_batch(spec, inp, SolveOptions(pixel_sigma_px=0.5))
 
 

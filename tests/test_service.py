@@ -51,7 +51,7 @@ def test_get_model_matches_spec(client, spec, armpose_solver):
     assert model.name == spec.name and model.modeled_side == "ARM_SIDE_RIGHT"
     assert_close(model.lower_rad, spec.lower_rad, EXACT, "lower limits")
     assert_close(model.upper_rad, spec.upper_rad, EXACT, "upper limits")
-    assert_close(model.rotation_torso_base, spec.rotation_torso_base, EXACT, "torso→base")
+    assert_close(model.rotation_torso_base, spec.R_torso_base, EXACT, "torso→base")
     assert_close([r.velocity_limit_rad_s for r in model.rows[:4]], spec.velocity_limit_rad_s, EXACT, "vel limits")
     assert len(model.rows) == 5 and not model.rows[4].revolute
     assert model.urdf == armpose_solver.kinematics.urdf
@@ -74,11 +74,11 @@ def test_solve_frame_equals_library(client, scene_data, armpose_solver):
     for i in (0, 17, 60):
         got = client.solve_frame(cam, scene_data["elbow_px"][i], scene_data["wrist_px"][i],
                                  shoulder_in_camera_m=scene.shoulder_in_camera_m, upper_arm_m=scene.upper_arm_m,
-                                 forearm_m=scene.forearm_m, rotation_camera_body=scene.rotation_camera_body)
+                                 forearm_m=scene.forearm_m, rotation_camera_body=scene.R_camera_body)
         req = SolveRequest(scene.camera, [Frame(scene_data["elbow_px"][i], scene_data["wrist_px"][i],
                                                 Shoulder("position", position_in_camera_m=scene.shoulder_in_camera_m))],
                            upper_arm_m=scene.upper_arm_m, forearm_m=scene.forearm_m,
-                           rotation_camera_body=scene.rotation_camera_body)
+                           R_camera_body=scene.R_camera_body)
         ref = armpose_solver.solve(req)[0]
         assert int(got.status) == int(ref.status) + 1
         assert [c.slot for c in got.candidates] == [c.slot for c in ref.candidates]
@@ -90,7 +90,7 @@ def test_solve_frame_equals_library(client, scene_data, armpose_solver):
             assert (g.flags, g.plausible, g.ik_branch, g.elbow_root) == (r.flags, r.plausible, r.ik_branch, r.elbow_root)
         best = client.solve_frame(cam, scene_data["elbow_px"][i], scene_data["wrist_px"][i],
                                   shoulder_in_camera_m=scene.shoulder_in_camera_m, upper_arm_m=scene.upper_arm_m,
-                                  forearm_m=scene.forearm_m, rotation_camera_body=scene.rotation_camera_body,
+                                  forearm_m=scene.forearm_m, rotation_camera_body=scene.R_camera_body,
                                   best_only=True)
         assert len(best.candidates) == min(1, len(ref.candidates))
 
@@ -98,7 +98,7 @@ def test_solve_frame_equals_library(client, scene_data, armpose_solver):
 def test_solve_frame_shoulder_modes(client, armpose_solver):
     from armpose import Camera
 
-    cam = Camera(fx=1400, fy=1400, cx=960, cy=540)
+    cam = Camera(fx_px=1400, fy_px=1400, cx_px=960, cy_px=540)
     for kwargs, shoulder in (
         (dict(shoulder_px=[930, 560], shoulder_depth_m=2.5), Shoulder("depth", pixel_px=[930, 560], depth_m=2.5)),
         (dict(shoulder_px=[930, 560]), Shoulder("scale_free", pixel_px=[930, 560])),
@@ -120,7 +120,7 @@ def test_solve_batch_equals_library(client, scene_data, armpose_solver, packed):
                                       SolveOptions(pixel_sigma_px=1.5))
     got = client.solve_batch(client_camera(scene.camera), scene_data["elbow_px"], scene_data["wrist_px"],
                              shoulder_in_camera_m=scene.shoulder_in_camera_m, upper_arm_m=scene.upper_arm_m,
-                             forearm_m=scene.forearm_m, rotation_camera_body=scene.rotation_camera_body,
+                             forearm_m=scene.forearm_m, rotation_camera_body=scene.R_camera_body,
                              options=__import__("armpose_client").SolveOptions(pixel_sigma_px=1.5), packed=packed)
     assert got.n == ref.n and not got.errors
     np.testing.assert_array_equal(got.status, ref.status + 1)
@@ -136,7 +136,7 @@ def test_solve_batch_equals_library(client, scene_data, armpose_solver, packed):
 
 def test_solve_batch_best_only_is_first_of_all(client, scene_data):
     scene = scene_data["scene"]
-    kw = dict(shoulder_in_camera_m=scene.shoulder_in_camera_m, rotation_camera_body=scene.rotation_camera_body)
+    kw = dict(shoulder_in_camera_m=scene.shoulder_in_camera_m, rotation_camera_body=scene.R_camera_body)
     cam = client_camera(scene.camera)
     every = client.solve_batch(cam, scene_data["elbow_px"], scene_data["wrist_px"], **kw)
     best = client.solve_batch(cam, scene_data["elbow_px"], scene_data["wrist_px"], best_only=True, **kw)
@@ -175,7 +175,7 @@ def _chunks(data, size, lo=0, hi=None):
 def _track(client, data, size=16, lag=4, **kw):
     scene = data["scene"]
     return list(client.track(client_camera(scene.camera), _chunks(data, size), lag_frames=lag,
-                             rotation_camera_body=scene.rotation_camera_body, upper_arm_m=scene.upper_arm_m,
+                             rotation_camera_body=scene.R_camera_body, upper_arm_m=scene.upper_arm_m,
                              forearm_m=scene.forearm_m, **kw))
 
 

@@ -43,4 +43,4 @@ def scene_data():
 def client_camera(cam):
     from armpose_client import Camera
 
-    return Camera(cam.fx, cam.fy, cam.cx, cam.cy, cam.skew, cam.distortion, cam.width, cam.height)
+    return Camera(cam.fx_px, cam.fy_px, cam.cx_px, cam.cy_px, cam.skew_px, cam.distortion, cam.width_px, cam.height_px)

@@ -23,11 +23,11 @@ NOISELESS = SolveOptions(pixel_sigma_px=0.0)
 @st.composite
 def scenes(draw):
     f = draw(st.floats(300, 3000))
-    camera = Camera(fx=f, fy=f * draw(st.floats(0.9, 1.1)), cx=draw(st.floats(200, 1000)),
-                    cy=draw(st.floats(200, 800)), skew=draw(st.sampled_from([0.0, 0.0, 1.5])))
+    camera = Camera(fx_px=f, fy_px=f * draw(st.floats(0.9, 1.1)), cx_px=draw(st.floats(200, 1000)),
+                    cy_px=draw(st.floats(200, 800)), skew_px=draw(st.sampled_from([0.0, 0.0, 1.5])))
     shoulder = np.array([draw(st.floats(-0.8, 0.8)), draw(st.floats(-0.8, 0.8)), draw(st.floats(1.2, 6.0))])
     return Scene(camera=camera, shoulder_in_camera_m=shoulder,
-                 rotation_camera_body=yaw_rotation(draw(st.floats(-1.0, 1.0))),
+                 R_camera_body=yaw_rotation(draw(st.floats(-1.0, 1.0))),
                  upper_arm_m=draw(st.floats(0.2, 0.4)), forearm_m=draw(st.floats(0.2, 0.35)),
                  side=draw(st.sampled_from(["right", "left"])))
 
@@ -68,8 +68,8 @@ def test_fk_of_ik_is_the_point(scene, seed):
                                                inp.forearm_m[:, None])
     arm = scene.torso_from_camera()
     mirror = np.array([1.0, 1.0, -1.0]) if scene.side == "left" else np.ones(3)
-    torso_e = rebuilt_e @ SPEC.rotation_torso_base.T * mirror
-    torso_w = rebuilt_w @ SPEC.rotation_torso_base.T * mirror
+    torso_e = rebuilt_e @ SPEC.R_torso_base.T * mirror
+    torso_w = rebuilt_w @ SPEC.R_torso_base.T * mirror
     assert_close(torso_e[valid], sol.elbow_in_torso_m[valid], 1e-9, "FK(IK) elbow")
     assert_close(torso_w[valid], sol.wrist_in_torso_m[valid], 1e-9, "FK(IK) wrist")
     assert arm.shape == (3, 3)
@@ -115,7 +115,7 @@ def test_batch_shapes_and_order():
 def test_joint_angles_round_trip_in_torso_frame():
     q = random_postures(np.random.default_rng(9), SPEC, 500, margin_rad=0.01)
     elbow_b, wrist_b = elbow_wrist_in_base(SPEC, q)
-    r = SPEC.rotation_torso_base
+    r = SPEC.R_torso_base
     result = joint_angles(SPEC, elbow_b @ r.T, wrist_b @ r.T)
     assert np.all(result.within_limits)
     e2, w2 = elbow_wrist_in_base(SPEC, result.q)

@@ -17,7 +17,7 @@ CHI2_95 = {2: 5.991, 3: 7.815}
 
 
 def scene():
-    cam = Camera(fx=1400, fy=1400, cx=960, cy=540, width=1920, height=1080)
+    cam = Camera(fx_px=1400, fy_px=1400, cx_px=960, cy_px=540, width_px=1920, height_px=1080)
     return Scene(cam, np.array([-0.18, -0.3, 2.5]), yaw_rotation(0.2), 0.30, 0.27)
 
 
@@ -149,7 +149,7 @@ def test_analytic_jacobian_with_distortion(spec):
 
     from armpose.uncertainty import analytic_point_jacobians
     sc, _ = random_frames(spec, 21, n=1)
-    cam = Camera(fx=1400, fy=1380, cx=960, cy=540, width=1920, height=1080, skew=2.0,
+    cam = Camera(fx_px=1400, fy_px=1380, cx_px=960, cy_px=540, width_px=1920, height_px=1080, skew_px=2.0,
                  distortion=(-0.2, 0.05, 0.001, -0.001, 0.0))
     sc = dc_replace(sc, camera=cam)
     rng = np.random.default_rng(3)

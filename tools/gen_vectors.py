@@ -65,8 +65,8 @@ def _rows(matrix) -> list:
 
 def camera_dict(cam: Camera) -> dict:
     """A camera in the vectors' (= the JSON CLI's) schema."""
-    return {"fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy, "skew": cam.skew,
-            "distortion": list(cam.distortion), "width": cam.width, "height": cam.height}
+    return {"fx": cam.fx_px, "fy": cam.fy_px, "cx": cam.cx_px, "cy": cam.cy_px, "skew": cam.skew_px,
+            "distortion": list(cam.distortion), "width": cam.width_px, "height": cam.height_px}
 
 
 # --------------------------------------------------------------------------- request dict -> library
@@ -77,10 +77,10 @@ def request_from_dict(doc: dict) -> SolveRequest:
     that the solver's own validation names the bad field, as the service's does.
     """
     c = doc["camera"]
-    camera = Camera(fx=decode_number(c["fx"]), fy=decode_number(c["fy"]), cx=decode_number(c["cx"]),
-                    cy=decode_number(c["cy"]), skew=decode_number(c.get("skew", 0.0)),
+    camera = Camera(fx_px=decode_number(c["fx"]), fy_px=decode_number(c["fy"]), cx_px=decode_number(c["cx"]),
+                    cy_px=decode_number(c["cy"]), skew_px=decode_number(c.get("skew", 0.0)),
                     distortion=tuple(decode_number(v) for v in c.get("distortion", [])),
-                    width=int(c.get("width", 0)), height=int(c.get("height", 0)))
+                    width_px=int(c.get("width", 0)), height_px=int(c.get("height", 0)))
     frames = []
     for f in doc["frames"]:
         s = f["shoulder"]
@@ -95,13 +95,13 @@ def request_from_dict(doc: dict) -> SolveRequest:
             elbow_confidence=decode_number(f.get("elbow_confidence", 1.0)),
             wrist_confidence=decode_number(f.get("wrist_confidence", 1.0)),
             upper_arm_m=_opt(f, "upper_arm_m"), forearm_m=_opt(f, "forearm_m"),
-            rotation_camera_body=_mat(f["torso_rotation"]) if "torso_rotation" in f else None,
+            R_camera_body=_mat(f["torso_rotation"]) if "torso_rotation" in f else None,
             timestamp_s=_opt(f, "timestamp_s")))
     options = SolveOptions(**{k: v if isinstance(v, bool) else decode_number(v)
                               for k, v in doc.get("options", {}).items()})
     return SolveRequest(camera=camera, frames=frames, side=doc.get("side", "right"),
                         upper_arm_m=_opt(doc, "upper_arm_m"), forearm_m=_opt(doc, "forearm_m"),
-                        rotation_camera_body=_mat(doc["torso_rotation"]) if "torso_rotation" in doc else None,
+                        R_camera_body=_mat(doc["torso_rotation"]) if "torso_rotation" in doc else None,
                         options=options)
 
 
@@ -125,7 +125,7 @@ GRPC_FIELDS = {
     "elbow_confidence": ("elbow.confidence", "elbow_confidence"),
     "wrist_confidence": ("wrist.confidence", "wrist_confidence"),
     "shoulder": ("shoulder", "shoulder"), "upper_arm_m": ("upper_arm_m", "upper_arm_m"),
-    "forearm_m": ("forearm_m", "forearm_m"), "torso_rotation": ("rotation_camera_body", "rotation_camera_body"),
+    "forearm_m": ("forearm_m", "forearm_m"), "R_camera_body": ("rotation_camera_body", "rotation_camera_body"),
     "camera": ("camera", "camera"), "options": ("options", "options"), "side": ("side", "side"),
 }
 
@@ -135,7 +135,7 @@ def grpc_fields(core_field: str) -> tuple[str, str]:
     name = core_field.split("].", 1)[1] if core_field.startswith("frames[") else core_field
     head = name.split(".", 1)[0]
     frame_prefix, batch_prefix = GRPC_FIELDS.get(name, GRPC_FIELDS.get(head, (name, name)))
-    if head in ("camera", "options"):  # camera.fx -> camera.fx (the wire says camera.fx_px)
+    if head in ("camera", "options"):  # camera.fx_px -> camera.fx_px (the wire says camera.fx_px)
         frame_prefix = batch_prefix = name
     return frame_prefix, batch_prefix
 
@@ -196,7 +196,7 @@ def scene_request(scene: synthetic.Scene, elbow_px: np.ndarray, wrist_px: np.nda
         req["upper_arm_m"] = scene.upper_arm_m * scale
         req["forearm_m"] = scene.forearm_m * scale
     if with_rotation:
-        req["torso_rotation"] = _rows(scene.rotation_camera_body)
+        req["torso_rotation"] = _rows(scene.R_camera_body)
     shoulder_px = scene.camera.project(p1[None])[0]
     frames = []
     for i, (e, w) in enumerate(zip(np.atleast_2d(elbow_px), np.atleast_2d(wrist_px))):
@@ -288,7 +288,7 @@ def build_vectors(arm: ArmPose | None = None) -> list[dict]:
     req = scene_request(scene, e, w, with_rotation=False, with_lengths=False)
     req["upper_arm_m"], req["forearm_m"] = 0.25, 0.22  # overridden below
     req["frames"][0].update({"upper_arm_m": scene.upper_arm_m, "forearm_m": scene.forearm_m,
-                             "torso_rotation": _rows(scene.rotation_camera_body)})
+                             "torso_rotation": _rows(scene.R_camera_body)})
     add("per_frame_overrides", "per-frame lengths and torso rotation override the request's", req, ["overrides"])
 
     # --- distortion
@@ -307,8 +307,8 @@ def build_vectors(arm: ArmPose | None = None) -> list[dict]:
     rng = np.random.default_rng(620)
     scene = synthetic.random_scene(rng)
     cam = scene.camera
-    scene = synthetic.Scene(Camera(cam.fx, cam.fy, cam.cx, cam.cy, skew=2.5, width=1920, height=1080),
-                            scene.shoulder_in_camera_m, scene.rotation_camera_body, scene.upper_arm_m,
+    scene = synthetic.Scene(Camera(cam.fx_px, cam.fy_px, cam.cx_px, cam.cy_px, skew_px=2.5, width_px=1920, height_px=1080),
+                            scene.shoulder_in_camera_m, scene.R_camera_body, scene.upper_arm_m,
                             scene.forearm_m)
     q = synthetic.gesture_targets(rng, spec, 1)[0]
     e, w = project_posture(arm, scene, q)
@@ -349,7 +349,7 @@ def build_vectors(arm: ArmPose | None = None) -> list[dict]:
             ray = elbow_true / np.linalg.norm(elbow_true)
             lam = ray @ p1
             foot = lam * ray                                  # point of the ray closest to P1
-            scene = synthetic.Scene(scene.camera, p1, scene.rotation_camera_body,
+            scene = synthetic.Scene(scene.camera, p1, scene.R_camera_body,
                                     float(np.linalg.norm(foot - p1)), scene.forearm_m)
             elbow_true = foot
             wrist_true = elbow_true + (wrist_true - elbow_true)
@@ -357,7 +357,7 @@ def build_vectors(arm: ArmPose | None = None) -> list[dict]:
                                  scene.camera.project(wrist_true[None]))
         ray = wrist_true / np.linalg.norm(wrist_true)
         foot = (ray @ elbow_true) * ray
-        scene = synthetic.Scene(scene.camera, p1, scene.rotation_camera_body, scene.upper_arm_m,
+        scene = synthetic.Scene(scene.camera, p1, scene.R_camera_body, scene.upper_arm_m,
                                 float(np.linalg.norm(foot - elbow_true)))
         return scene_request(scene, scene.camera.project(elbow_true[None]), scene.camera.project(foot[None]))
 

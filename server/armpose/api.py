@@ -4,7 +4,7 @@ Example:
     >>> import numpy as np
     >>> from armpose import ArmPose, Camera, Frame, Shoulder, SolveRequest
     >>> arm = ArmPose()                                  # embedded human-arm model
-    >>> cam = Camera(fx=1400, fy=1400, cx=960, cy=540)
+    >>> cam = Camera(fx_px=1400, fy_px=1400, cx_px=960, cy_px=540)
     >>> req = SolveRequest(cam, [Frame(elbow_px=[900, 700], wrist_px=[880, 860],
     ...                                shoulder=Shoulder("position", position_in_camera_m=[-0.1, 0.05, 2.5]))])
     >>> best = arm.solve(req)[0].best                    # FrameSolution -> Candidate

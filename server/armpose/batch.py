@@ -35,13 +35,13 @@ def camera_to_arm_rotations(inp: BatchInput, spec: ArmModelSpec) -> tuple[np.nda
     For the left arm the base rotation includes the sagittal mirror, so the right-arm
     model (and its limits) serves both arms.
     """
-    return _arm_rotations(inp.rotation_camera_body, inp.side, spec)
+    return _arm_rotations(inp.R_camera_body, inp.side, spec)
 
 
-def _arm_rotations(rotation_camera_body: np.ndarray, side: str, spec: ArmModelSpec) -> tuple[np.ndarray, np.ndarray]:
+def _arm_rotations(R_camera_body: np.ndarray, side: str, spec: ArmModelSpec) -> tuple[np.ndarray, np.ndarray]:
     """:func:`camera_to_arm_rotations` of (K, 3, 3) body rotations in the camera."""
-    body_from_camera = np.swapaxes(rotation_camera_body, 1, 2)
-    base_from_torso = spec.rotation_torso_base.T
+    body_from_camera = np.swapaxes(R_camera_body, 1, 2)
+    base_from_torso = spec.R_torso_base.T
     if side == "left":
         return LEFT_ARM_FROM_BODY @ body_from_camera, base_from_torso @ MIRROR_LATERAL @ body_from_camera
     return body_from_camera, base_from_torso @ body_from_camera
@@ -122,7 +122,7 @@ def _solve_chunk(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions, def
         pre_status[bad] = FrameStatus.INVALID_INPUT
     camera = inp.camera
     rays = camera.pixels_to_rays(np.concatenate((elbow_px, wrist_px)))  # one call: (2N, 3)
-    rot = inp.rotation_camera_body
+    rot = inp.R_camera_body
     if n > 1 and bool(np.all(rot == rot[:1])):  # usually one rotation for all: the kernel reads row 0
         rot = rot[:1]
     torso_from_cam, base_from_cam = _arm_rotations(rot, inp.side, spec)
@@ -130,7 +130,7 @@ def _solve_chunk(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions, def
         start, _f64(rays[:n]), _f64(rays[n:]), _f64(shoulder), _f64(l1), _f64(l2), _f64(torso_from_cam),
         _f64(base_from_cam), np.empty(0) if default_q3 is None else _f64(default_q3), pre_status,
         _f64(spec.theta_offset_rad), _f64(spec.lower_rad), _f64(spec.upper_rad), _f64(spec.comfort_q_rad),
-        2.0 / float(camera.fx + camera.fy), float(options.pixel_sigma_px), float(options.limit_margin_sigmas),
+        2.0 / float(camera.fx_px + camera.fy_px), float(options.pixel_sigma_px), float(options.limit_margin_sigmas),
         float(options.miss_tolerance_sigmas), bool(options.keep_wrist_misses), float(options.double_root_tol_m),
         float(options.straight_arm_tol_rad), float(options.weight_limit), float(options.weight_comfort),
         float(options.weight_geometry),

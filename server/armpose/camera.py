@@ -2,7 +2,7 @@
 
 Convention:
     Camera frame is OpenCV's: x right, y down, z forward. Pixel origin is the top-left
-    pixel corner. ``K = [[fx, s, cx], [0, fy, cy], [0, 0, 1]]`` and a ray is
+    pixel corner. ``K = [[fx_px, skew_px, cx_px], [0, fy_px, cy_px], [0, 0, 1]]`` and a ray is
     ``d = K⁻¹ (u, v, 1)ᵀ``, normalised so that ``d_z = 1``. Distortion coefficients are
     OpenCV's ``(k1, k2, p1, p2[, k3[, k4, k5, k6[, s1..s4[, τx, τy]]]])``.
 
@@ -36,21 +36,21 @@ class Camera:
     """Intrinsics of a calibrated camera.
 
     Attributes:
-        fx, fy: focal lengths [px].
-        cx, cy: principal point [px].
-        skew: K[0, 1] [px] (0 for square pixels).
+        fx_px, fy_px: focal lengths [px].
+        cx_px, cy_px: principal point [px].
+        skew_px: K[0, 1] [px] (0 for square pixels).
         distortion: OpenCV distortion coefficients (0, 4, 5, 8, 12 or 14 values).
-        width, height: image size [px] (0 = unknown; informative only).
+        width_px, height_px: image size [px] (0 = unknown; informative only).
     """
 
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-    skew: float = 0.0
+    fx_px: float
+    fy_px: float
+    cx_px: float
+    cy_px: float
+    skew_px: float = 0.0
     distortion: tuple[float, ...] = field(default_factory=tuple)
-    width: int = 0
-    height: int = 0
+    width_px: int = 0
+    height_px: int = 0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "distortion", tuple(float(v) for v in self.distortion))
@@ -58,11 +58,11 @@ class Camera:
 
     def validate(self, prefix: str = "camera") -> None:
         """Raise :class:`InvalidInputError` naming the bad field."""
-        for name in ("fx", "fy", "cx", "cy", "skew"):
+        for name in ("fx_px", "fy_px", "cx_px", "cy_px", "skew_px"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise InvalidInputError(f"{prefix}.{name}", f"must be a finite number, got {value!r}")
-        for name in ("fx", "fy"):
+        for name in ("fx_px", "fy_px"):
             if getattr(self, name) <= 0:
                 raise InvalidInputError(f"{prefix}.{name}", f"focal length must be > 0 px, got {getattr(self, name)!r}")
         if len(self.distortion) not in _DISTORTION_SIZES:
@@ -70,13 +70,13 @@ class Camera:
                                     f"OpenCV takes 0, 4, 5, 8, 12 or 14 coefficients, got {len(self.distortion)}")
         if not all(math.isfinite(v) for v in self.distortion):
             raise InvalidInputError(f"{prefix}.distortion", "coefficients must be finite")
-        if self.width < 0 or self.height < 0:
-            raise InvalidInputError(f"{prefix}.width", "image size must be >= 0")
+        if self.width_px < 0 or self.height_px < 0:
+            raise InvalidInputError(f"{prefix}.width_px", "image size must be >= 0")
 
     @property
     def matrix(self) -> np.ndarray:
         """(3, 3) intrinsic matrix K."""
-        return np.array([[self.fx, self.skew, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+        return np.array([[self.fx_px, self.skew_px, self.cx_px], [0.0, self.fy_px, self.cy_px], [0.0, 0.0, 1.0]])
 
     @property
     def has_distortion(self) -> bool:
@@ -90,8 +90,8 @@ class Camera:
         (skew is removed first, since OpenCV's model has none).
         """
         px = np.asarray(pixels, dtype=float)
-        y = (px[..., 1] - self.cy) / self.fy
-        x = (px[..., 0] - self.cx - self.skew * y) / self.fx
+        y = (px[..., 1] - self.cy_px) / self.fy_px
+        x = (px[..., 0] - self.cx_px - self.skew_px * y) / self.fx_px
         if self.has_distortion:
             import cv2  # local: only distorted cameras need OpenCV
 
@@ -111,7 +111,7 @@ class Camera:
             img, _ = cv2.projectPoints(pts, np.zeros(3), np.zeros(3), np.eye(3), np.asarray(self.distortion))
             img = img.reshape(p.shape[:-1] + (2,))
             x, y = img[..., 0], img[..., 1]
-        return np.stack([self.fx * x + self.skew * y + self.cx, self.fy * y + self.cy], axis=-1)
+        return np.stack([self.fx_px * x + self.skew_px * y + self.cx_px, self.fy_px * y + self.cy_px], axis=-1)
 
     def save(self, path: str | Path) -> None:
         """Write the OpenCV ``FileStorage`` YAML described in the module docstring."""
@@ -119,8 +119,8 @@ class Camera:
 
         fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_WRITE)
         try:
-            fs.write("image_width", int(self.width))
-            fs.write("image_height", int(self.height))
+            fs.write("image_width", int(self.width_px))
+            fs.write("image_height", int(self.height_px))
             fs.write("camera_matrix", self.matrix)
             fs.write("distortion_coefficients", np.asarray(self.distortion, dtype=float).reshape(1, -1)
                      if self.distortion else np.zeros((1, 5)))
@@ -150,8 +150,8 @@ class Camera:
             fs.release()
         coefficients = tuple(np.asarray(dist, dtype=float).ravel()) if dist is not None else ()
         try:
-            return cls(fx=float(k[0, 0]), fy=float(k[1, 1]), cx=float(k[0, 2]), cy=float(k[1, 2]),
-                       skew=float(k[0, 1]), distortion=coefficients, width=int(width), height=int(height))
+            return cls(fx_px=float(k[0, 0]), fy_px=float(k[1, 1]), cx_px=float(k[0, 2]), cy_px=float(k[1, 2]),
+                       skew_px=float(k[0, 1]), distortion=coefficients, width_px=int(width), height_px=int(height))
         except InvalidInputError as exc:
             raise CalibrationFileError(p, exc.field, exc.reason) from exc
 
@@ -190,6 +190,6 @@ def calibrate_from_images(image_paths: list[str | Path], pattern_size: tuple[int
         raise CalibrationFileError(str(image_paths[0]) if image_paths else "<none>", "<images>",
                                    f"the chessboard was found in {len(object_points)} image(s); need at least 3")
     rms, k, dist, _, _ = cv2.calibrateCamera(object_points, image_points, size, None, None)
-    camera = Camera(fx=k[0, 0], fy=k[1, 1], cx=k[0, 2], cy=k[1, 2], skew=k[0, 1],
-                    distortion=tuple(dist.ravel()), width=size[0], height=size[1])
+    camera = Camera(fx_px=k[0, 0], fy_px=k[1, 1], cx_px=k[0, 2], cy_px=k[1, 2], skew_px=k[0, 1],
+                    distortion=tuple(dist.ravel()), width_px=size[0], height_px=size[1])
     return camera, float(rms)

@@ -71,10 +71,10 @@ def run_demo(frames: int = 600, sigma_px: float = 2.0, seed: int = 7, single_fra
     cam = scene.camera
     elbow_px = add_noise(rng, cam.project(elbow_true), sigma_px)
     wrist_px = add_noise(rng, cam.project(wrist_true), sigma_px)
-    camera = Camera(cam.fx, cam.fy, cam.cx, cam.cy, cam.skew, cam.distortion, cam.width, cam.height)
+    camera = Camera(cam.fx_px, cam.fy_px, cam.cx_px, cam.cy_px, cam.skew_px, cam.distortion, cam.width_px, cam.height_px)
     options = SolveOptions(pixel_sigma_px=max(sigma_px, 0.5))
     common = dict(shoulder_in_camera_m=scene.shoulder_in_camera_m, upper_arm_m=scene.upper_arm_m,
-                  forearm_m=scene.forearm_m, rotation_camera_body=scene.rotation_camera_body, options=options)
+                  forearm_m=scene.forearm_m, rotation_camera_body=scene.R_camera_body, options=options)
 
     server, port = create_server("127.0.0.1:0")
     results = []

@@ -1,7 +1,7 @@
 """Typed domain errors of the ArmPose core.
 
 Every error that a caller can cause carries the offending field (a dotted path such as
-``frames[3].elbow_px`` or ``camera.fx``) so that the CLI prints it on one line and the
+``frames[3].elbow_px`` or ``camera.fx_px``) so that the CLI prints it on one line and the
 gRPC layer maps it to INVALID_ARGUMENT with a BadRequest field violation. The mapping
 to gRPC status codes lives in one place: ``armpose.service.status``.
 """

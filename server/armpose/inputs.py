@@ -77,7 +77,7 @@ class BatchInput:
         shoulder_in_camera_m: (N, 3) shoulder centre in the camera frame [m] (already
             resolved from its mode, see :func:`shoulder_from_depth`).
         upper_arm_m, forearm_m: (N,) segment lengths [m].
-        rotation_camera_body: (N, 3, 3) body frame in the camera (columns: the person's
+        R_camera_body: (N, 3, 3) body frame in the camera (columns: the person's
             right, up, backwards), default :data:`FACING_CAMERA`.
         elbow_confidence, wrist_confidence: (N,) detector confidences in [0, 1].
         side: ``"right"`` or ``"left"``.
@@ -89,7 +89,7 @@ class BatchInput:
     shoulder_in_camera_m: np.ndarray
     upper_arm_m: np.ndarray
     forearm_m: np.ndarray
-    rotation_camera_body: np.ndarray
+    R_camera_body: np.ndarray
     elbow_confidence: np.ndarray
     wrist_confidence: np.ndarray
     side: str = "right"
@@ -102,14 +102,14 @@ class BatchInput:
 
     @classmethod
     def build(cls, camera: Camera, elbow_px, wrist_px, shoulder_in_camera_m, upper_arm_m, forearm_m,
-              rotation_camera_body=None, elbow_confidence=None, wrist_confidence=None,
+              R_camera_body=None, elbow_confidence=None, wrist_confidence=None,
               side: str = "right") -> "BatchInput":
         """Broadcast per-batch values to per-frame arrays and check shapes (raises)."""
         elbow_px = shaped_array(elbow_px, "elbow_px", (None, 2))
         n = elbow_px.shape[0]
         if side not in SIDES:
             raise InvalidInputError("side", f"must be 'right' or 'left', got {side!r}")
-        rot = FACING_CAMERA if rotation_camera_body is None else rotation_camera_body
+        rot = FACING_CAMERA if R_camera_body is None else R_camera_body
         return cls(
             camera=camera,
             elbow_px=elbow_px,
@@ -117,7 +117,7 @@ class BatchInput:
             shoulder_in_camera_m=_broadcast(shoulder_in_camera_m, "shoulder_in_camera_m", (n, 3)),
             upper_arm_m=_broadcast(upper_arm_m, "upper_arm_m", (n,)),
             forearm_m=_broadcast(forearm_m, "forearm_m", (n,)),
-            rotation_camera_body=_broadcast(rot, "torso_rotation", (n, 3, 3)),
+            R_camera_body=_broadcast(rot, "R_camera_body", (n, 3, 3)),
             elbow_confidence=_broadcast(1.0 if elbow_confidence is None else elbow_confidence,
                                         "elbow_confidence", (n,)),
             wrist_confidence=_broadcast(1.0 if wrist_confidence is None else wrist_confidence,
@@ -134,7 +134,7 @@ class BatchInput:
             return self._one_frame_clearly_valid()
         # A value shared by every frame may be a broadcast view (stride 0): check it once.
         shoulder, l1, l2, rot = (_distinct(a) for a in (self.shoulder_in_camera_m, self.upper_arm_m,
-                                                         self.forearm_m, self.rotation_camera_body))
+                                                         self.forearm_m, self.R_camera_body))
         total = self.elbow_px.sum() + self.wrist_px.sum() + shoulder.sum() + l1.sum() + l2.sum() + rot.sum()
         if not np.isfinite(total):
             return False
@@ -152,7 +152,7 @@ class BatchInput:
         shoulder = self.shoulder_in_camera_m.ravel().tolist()
         lengths = self.upper_arm_m.ravel().tolist() + self.forearm_m.ravel().tolist()
         conf = self.elbow_confidence.ravel().tolist() + self.wrist_confidence.ravel().tolist()
-        rot = tuple(self.rotation_camera_body.ravel().tolist())
+        rot = tuple(self.R_camera_body.ravel().tolist())
         if len(points) != 4 or len(shoulder) != 3 or len(lengths) != 2 or len(conf) != 2 or len(rot) != 9:
             return False
         if not all(map(math.isfinite, points + shoulder + lengths + list(rot))):
@@ -163,7 +163,7 @@ class BatchInput:
     def slice(self, start: int, stop: int) -> "BatchInput":
         """Frames ``start:stop`` (views, no copy)."""
         per_frame = ("elbow_px", "wrist_px", "shoulder_in_camera_m", "upper_arm_m", "forearm_m",
-                     "rotation_camera_body", "elbow_confidence", "wrist_confidence")
+                     "R_camera_body", "elbow_confidence", "wrist_confidence")
         return replace(self, **{name: getattr(self, name)[start:stop] for name in per_frame})
 
     def validate(self) -> list[InvalidInputError]:
@@ -186,7 +186,7 @@ class BatchInput:
                 value = getattr(self, name)
                 check(~np.isfinite(value), name, "must be finite")
                 check(~(value > 0), name, "segment length must be > 0")
-            rot = self.rotation_camera_body
+            rot = self.R_camera_body
             # Usually every frame shares one rotation: check it once.
             shared = rot.shape[0] > 0 and bool(np.all(rot == rot[:1]))
             unique = rot[:1] if shared else rot
@@ -195,9 +195,9 @@ class BatchInput:
             ortho = np.abs(np.einsum("nji,njk->nik", safe, safe) - np.eye(3)).max(axis=(1, 2)) < 1e-6
             proper = np.linalg.det(safe) > 0
             expand = (lambda m: np.broadcast_to(m, rot.shape[:1])) if shared else (lambda m: m)  # noqa: E731
-            check(expand(~finite), "torso_rotation", "must be finite")
-            check(expand(~ortho), "torso_rotation", "must be a rotation matrix (RᵀR = I within 1e-6)")
-            check(expand(~proper), "torso_rotation", "must be a proper rotation (det = +1)")
+            check(expand(~finite), "R_camera_body", "must be finite")
+            check(expand(~ortho), "R_camera_body", "must be a rotation matrix (RᵀR = I within 1e-6)")
+            check(expand(~proper), "R_camera_body", "must be a proper rotation (det = +1)")
             for name in ("elbow_confidence", "wrist_confidence"):
                 value = getattr(self, name)
                 check(~((value >= 0) & (value <= 1)), name, "must be in [0, 1]")

@@ -31,8 +31,8 @@ def loads_request(text: str) -> SolveRequest:
 def parse_request(doc: Any) -> SolveRequest:
     """Build a :class:`SolveRequest` from decoded JSON."""
     obj = _object(doc, "<root>")
-    unknown = set(obj) - {"camera", "camera_file", "side", "upper_arm_m", "forearm_m", "torso_rotation",
-                          "options", "frame", "frames"}
+    unknown = set(obj) - {"camera", "camera_file", "side", "upper_arm_m", "forearm_m", "R_camera_body",
+                          "torso_rotation", "options", "frame", "frames"}
     if unknown:
         raise InvalidInputError(sorted(unknown)[0], "unknown field")
     if "camera_file" in obj:
@@ -55,26 +55,44 @@ def parse_request(doc: Any) -> SolveRequest:
         camera=camera, frames=frames, side=side,
         upper_arm_m=_optional_length(obj, "upper_arm_m", ""),
         forearm_m=_optional_length(obj, "forearm_m", ""),
-        rotation_camera_body=_rotation(obj["torso_rotation"], "torso_rotation") if "torso_rotation" in obj else None,
+        R_camera_body=_optional_rotation(obj, ""),
         options=options,
     )
 
 
+# JSON keys of the camera, with the names they had before they carried units (still read).
+CAMERA_KEYS = {"fx_px": "fx", "fy_px": "fy", "cx_px": "cx", "cy_px": "cy", "skew_px": "skew",
+               "width_px": "width", "height_px": "height"}
+# Older name of the body rotation key (still read).
+ROTATION_KEYS = {"R_camera_body": "torso_rotation"}
+
+
+def _key(obj: dict, key: str, legacy: dict[str, str], prefix: str) -> str | None:
+    """The key under which ``obj`` holds ``key`` (its current or its older name), or None;
+    both at once is an error."""
+    old = legacy[key]
+    if key in obj and old in obj:
+        raise InvalidInputError(f"{prefix}{key}", f"given twice (as {key!r} and its older name {old!r})")
+    return key if key in obj else old if old in obj else None
+
+
 def parse_camera(value: Any, path: str) -> Camera:
-    """Camera from ``{"fx", "fy", "cx", "cy", "skew"?, "distortion"?, "width"?, "height"?}``."""
+    """Camera from ``{"fx_px", "fy_px", "cx_px", "cy_px", "skew_px"?, "distortion"?, "width_px"?,
+    "height_px"?}`` (the older keys without ``_px`` are read too)."""
     obj = _object(value, path)
-    for key in ("fx", "fy", "cx", "cy"):
-        if key not in obj:
-            raise InvalidInputError(f"{path}.{key}", "missing")
+    keys = {name: _key(obj, name, CAMERA_KEYS, path + ".") for name in CAMERA_KEYS}
+    for name in ("fx_px", "fy_px", "cx_px", "cy_px"):
+        if keys[name] is None:
+            raise InvalidInputError(f"{path}.{name}", "missing")
     dist = obj.get("distortion", [])
     if not isinstance(dist, list):
         raise InvalidInputError(f"{path}.distortion", "must be a list of numbers")
+    number = {name: _number(obj[key], f"{path}.{key}") for name, key in keys.items() if key is not None}
+    size = {name: int(number.get(name, 0)) for name in ("width_px", "height_px")}
     try:
-        return Camera(fx=_number(obj["fx"], f"{path}.fx"), fy=_number(obj["fy"], f"{path}.fy"),
-                      cx=_number(obj["cx"], f"{path}.cx"), cy=_number(obj["cy"], f"{path}.cy"),
-                      skew=_number(obj.get("skew", 0.0), f"{path}.skew"),
-                      distortion=tuple(_number(v, f"{path}.distortion[{i}]") for i, v in enumerate(dist)),
-                      width=int(obj.get("width", 0)), height=int(obj.get("height", 0)))
+        return Camera(fx_px=number["fx_px"], fy_px=number["fy_px"], cx_px=number["cx_px"], cy_px=number["cy_px"],
+                      skew_px=number.get("skew_px", 0.0),
+                      distortion=tuple(_number(v, f"{path}.distortion[{i}]") for i, v in enumerate(dist)), **size)
     except InvalidInputError as exc:
         if exc.field.startswith(path):
             raise
@@ -94,7 +112,7 @@ def _frame(value: Any, path: str) -> Frame:
         wrist_confidence=_number(obj.get("wrist_confidence", 1.0), f"{path}.wrist_confidence"),
         upper_arm_m=_optional_length(obj, "upper_arm_m", path + "."),
         forearm_m=_optional_length(obj, "forearm_m", path + "."),
-        rotation_camera_body=_rotation(obj["torso_rotation"], f"{path}.torso_rotation") if "torso_rotation" in obj else None,
+        R_camera_body=_optional_rotation(obj, path + "."),
         timestamp_s=_number(obj["timestamp_s"], f"{path}.timestamp_s") if "timestamp_s" in obj else None,
     )
 
@@ -162,6 +180,12 @@ def _optional_length(obj: dict, key: str, prefix: str) -> float | None:
     if value <= 0:
         raise InvalidInputError(f"{prefix}{key}", f"segment length must be > 0 m, got {value!r}")
     return value
+
+
+def _optional_rotation(obj: dict, prefix: str) -> np.ndarray | None:
+    """``R_camera_body`` (or its older name ``torso_rotation``) of ``obj``, if given."""
+    key = _key(obj, "R_camera_body", ROTATION_KEYS, prefix)
+    return None if key is None else _rotation(obj[key], prefix + key)
 
 
 def _rotation(value: Any, path: str) -> np.ndarray:

@@ -139,7 +139,7 @@ def _checked(value, name: str, shape: tuple) -> np.ndarray:
 
 def _joint_from_points(spec: ArmModelSpec, elbow: np.ndarray, wrist: np.ndarray, l1: float, l2: float) -> np.ndarray:
     """Continuous joint trajectory (T, 4) [rad] from torso-frame points (T, 3)."""
-    base_from_torso = spec.rotation_torso_base.T
+    base_from_torso = spec.R_torso_base.T
     upper = elbow @ base_from_torso.T
     fore = (wrist - elbow) @ base_from_torso.T
     nu, nf = np.linalg.norm(upper, axis=1), np.linalg.norm(fore, axis=1)

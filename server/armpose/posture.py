@@ -42,7 +42,7 @@ def joint_angles(spec: ArmModelSpec, elbow_in_torso_m: np.ndarray, wrist_in_tors
     wrist = np.asarray(wrist_in_torso_m, dtype=float)
     if side == "left":
         elbow, wrist = elbow * LEFT_TO_MODEL, wrist * LEFT_TO_MODEL
-    base_from_torso = spec.rotation_torso_base.T
+    base_from_torso = spec.R_torso_base.T
     u = elbow @ base_from_torso.T
     f = (wrist - elbow) @ base_from_torso.T
     u = u / np.linalg.norm(u, axis=-1, keepdims=True)

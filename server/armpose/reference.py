@@ -58,7 +58,7 @@ def solve_frame(kinematics: ArmModel, inp: BatchInput, index: int, options: Solv
     cam = inp.camera
     d_elbow = cam.pixels_to_rays(inp.elbow_px[index])
     d_wrist = cam.pixels_to_rays(inp.wrist_px[index])
-    metres_per_px = shoulder[2] / (0.5 * (cam.fx + cam.fy))
+    metres_per_px = shoulder[2] / (0.5 * (cam.fx_px + cam.fy_px))
     miss_tol = max(options.miss_tolerance_sigmas * options.pixel_sigma_px * metres_per_px, options.double_root_tol_m)
     torso_from_cam, base_from_cam = (r[index] for r in camera_to_arm_rotations(inp, spec))
     cam_from_torso = torso_from_cam.T

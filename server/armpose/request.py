@@ -63,7 +63,7 @@ class Frame:
         shoulder: the shoulder for this frame.
         elbow_confidence, wrist_confidence: detector confidences in [0, 1] (default 1).
         upper_arm_m, forearm_m: per-frame lengths [m] (default: the request's).
-        rotation_camera_body: (3, 3) per-frame torso rotation (default: the request's).
+        R_camera_body: (3, 3) per-frame torso rotation (default: the request's).
         timestamp_s: time of the frame [s] (sequences only).
     """
 
@@ -74,7 +74,7 @@ class Frame:
     wrist_confidence: float = 1.0
     upper_arm_m: float | None = None
     forearm_m: float | None = None
-    rotation_camera_body: np.ndarray | None = None
+    R_camera_body: np.ndarray | None = None
     timestamp_s: float | None = None
 
 
@@ -87,7 +87,7 @@ class SolveRequest:
         frames: the frames.
         side: ``"right"`` or ``"left"``.
         upper_arm_m, forearm_m: lengths [m] (default: the model's).
-        rotation_camera_body: (3, 3) torso rotation (default: facing the camera).
+        R_camera_body: (3, 3) torso rotation (default: facing the camera).
         options: solver options (noise σ etc.).
     """
 
@@ -96,7 +96,7 @@ class SolveRequest:
     side: str = "right"
     upper_arm_m: float | None = None
     forearm_m: float | None = None
-    rotation_camera_body: np.ndarray | None = None
+    R_camera_body: np.ndarray | None = None
     options: SolveOptions = field(default_factory=SolveOptions)
 
     def to_batch(self, spec: ArmModelSpec) -> tuple[BatchInput, list[InvalidInputError]]:
@@ -107,8 +107,8 @@ class SolveRequest:
         elbow, wrist = np.zeros((n, 2)), np.zeros((n, 2))
         l1 = np.full(n, self.upper_arm_m if self.upper_arm_m is not None else spec.upper_arm_m, float)
         l2 = np.full(n, self.forearm_m if self.forearm_m is not None else spec.forearm_m, float)
-        base_rot = np.eye(3) * np.array([-1.0, -1.0, 1.0]) if self.rotation_camera_body is None \
-            else _matrix(self.rotation_camera_body, "torso_rotation")
+        base_rot = np.eye(3) * np.array([-1.0, -1.0, 1.0]) if self.R_camera_body is None \
+            else _matrix(self.R_camera_body, "R_camera_body")
         rot = np.repeat(base_rot[None], n, axis=0)
         conf = np.ones((n, 2))
         errors: list[InvalidInputError] = []
@@ -122,8 +122,8 @@ class SolveRequest:
                     l1[i] = float(frame.upper_arm_m)
                 if frame.forearm_m is not None:
                     l2[i] = float(frame.forearm_m)
-                if frame.rotation_camera_body is not None:
-                    rot[i] = _matrix(frame.rotation_camera_body, "torso_rotation")
+                if frame.R_camera_body is not None:
+                    rot[i] = _matrix(frame.R_camera_body, "R_camera_body")
             except InvalidInputError as exc:
                 errors.append(InvalidInputError(exc.field, exc.reason, frame=i))
                 shoulder[i] = np.nan  # makes the solver's own validation reject the frame

@@ -27,14 +27,14 @@ class Scene:
     Attributes:
         camera: the virtual camera.
         shoulder_in_camera_m: (3,) shoulder centre [m].
-        rotation_camera_body: (3, 3) body frame (right, up, backwards) in the camera.
+        R_camera_body: (3, 3) body frame (right, up, backwards) in the camera.
         upper_arm_m, forearm_m: true segment lengths [m].
         side: ``"right"`` or ``"left"``.
     """
 
     camera: Camera
     shoulder_in_camera_m: np.ndarray
-    rotation_camera_body: np.ndarray
+    R_camera_body: np.ndarray
     upper_arm_m: float
     forearm_m: float
     side: str = "right"
@@ -42,7 +42,7 @@ class Scene:
     def points_in_camera(self, spec: ArmModelSpec, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """True elbow and wrist (..., 3) in the camera frame for joint vectors q (..., 4) [m]."""
         elbow_base, wrist_base = elbow_wrist_in_base(spec, q, self.upper_arm_m, self.forearm_m)
-        cam_from_base = self.rotation_camera_body @ self._mirror() @ spec.rotation_torso_base
+        cam_from_base = self.R_camera_body @ self._mirror() @ spec.R_torso_base
         return (elbow_base @ cam_from_base.T + self.shoulder_in_camera_m,
                 wrist_base @ cam_from_base.T + self.shoulder_in_camera_m)
 
@@ -51,7 +51,7 @@ class Scene:
 
     def torso_from_camera(self) -> np.ndarray:
         """(3, 3) rotation from camera axes to the arm's torso axes."""
-        body_from_camera = self.rotation_camera_body.T
+        body_from_camera = self.R_camera_body.T
         return LEFT_ARM_FROM_BODY @ body_from_camera if self.side == "left" else body_from_camera
 
     def batch_input(self, elbow_px: np.ndarray, wrist_px: np.ndarray, upper_arm_m: float | None = None,
@@ -61,7 +61,7 @@ class Scene:
             self.camera, elbow_px, wrist_px, self.shoulder_in_camera_m,
             self.upper_arm_m if upper_arm_m is None else upper_arm_m,
             self.forearm_m if forearm_m is None else forearm_m,
-            rotation_camera_body=self.rotation_camera_body, side=self.side)
+            R_camera_body=self.R_camera_body, side=self.side)
 
 
 def yaw_rotation(yaw_rad: float) -> np.ndarray:
@@ -76,13 +76,13 @@ def random_scene(rng: np.random.Generator, side: str = "right", yaw_deg: float =
     """A camera and a person 2–3 m away, turned by up to ± ``yaw_deg``."""
     f = rng.uniform(1200.0, 1600.0)
     dist = tuple(rng.uniform(-0.05, 0.05, 5) * np.array([1, 0.2, 0.02, 0.02, 0.05])) if distortion else ()
-    camera = Camera(fx=f, fy=f * rng.uniform(0.98, 1.02), cx=960.0 + rng.uniform(-20, 20),
-                    cy=540.0 + rng.uniform(-20, 20), skew=0.0, distortion=dist, width=1920, height=1080)
+    camera = Camera(fx_px=f, fy_px=f * rng.uniform(0.98, 1.02), cx_px=960.0 + rng.uniform(-20, 20),
+                    cy_px=540.0 + rng.uniform(-20, 20), skew_px=0.0, distortion=dist, width_px=1920, height_px=1080)
     depth = rng.uniform(2.0, 3.0)
     lateral = -0.18 if side == "right" else 0.18  # the person's right is the camera's left
     shoulder = np.array([lateral + rng.uniform(-0.3, 0.3), rng.uniform(-0.45, -0.2), depth])
     return Scene(camera=camera, shoulder_in_camera_m=shoulder,
-                 rotation_camera_body=yaw_rotation(np.radians(rng.uniform(-yaw_deg, yaw_deg))),
+                 R_camera_body=yaw_rotation(np.radians(rng.uniform(-yaw_deg, yaw_deg))),
                  upper_arm_m=rng.uniform(0.27, 0.33), forearm_m=rng.uniform(0.24, 0.30), side=side)
 
 

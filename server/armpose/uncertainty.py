@@ -84,7 +84,7 @@ def point_jacobians(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions =
     rep = lambda a: np.tile(a, (8,) + (1,) * (a.ndim - 1))  # noqa: E731
     big = replace(inp, elbow_px=elbow_px, wrist_px=wrist_px,
                   shoulder_in_camera_m=rep(inp.shoulder_in_camera_m), upper_arm_m=rep(inp.upper_arm_m),
-                  forearm_m=rep(inp.forearm_m), rotation_camera_body=rep(inp.rotation_camera_body),
+                  forearm_m=rep(inp.forearm_m), R_camera_body=rep(inp.R_camera_body),
                   elbow_confidence=rep(inp.elbow_confidence), wrist_confidence=rep(inp.wrist_confidence))
     q3 = None if default_q3 is None else rep(np.asarray(default_q3, dtype=float))
     pert = solve_batch(spec, big, options, q3)
@@ -111,9 +111,9 @@ def _ray_derivatives(camera, px: np.ndarray, step_px: float) -> np.ndarray:
     n = px.shape[0]
     out = np.zeros((n, 3, 2))
     if not camera.has_distortion:
-        out[:, 0, 0] = 1.0 / camera.fx
-        out[:, 0, 1] = -camera.skew / (camera.fx * camera.fy)
-        out[:, 1, 1] = 1.0 / camera.fy
+        out[:, 0, 0] = 1.0 / camera.fx_px
+        out[:, 0, 1] = -camera.skew_px / (camera.fx_px * camera.fy_px)
+        out[:, 1, 1] = 1.0 / camera.fy_px
         return out
     steps = np.array([[step_px, 0.0], [-step_px, 0.0], [0.0, step_px], [0.0, -step_px]])
     rays = camera.pixels_to_rays(px[None] + steps[:, None]).reshape(4, n, 3)
@@ -257,7 +257,7 @@ def _take_input(inp: BatchInput, rows: np.ndarray) -> BatchInput:
     """The frames ``rows`` of a batch input."""
     return replace(inp, elbow_px=inp.elbow_px[rows], wrist_px=inp.wrist_px[rows],
                    shoulder_in_camera_m=inp.shoulder_in_camera_m[rows], upper_arm_m=inp.upper_arm_m[rows],
-                   forearm_m=inp.forearm_m[rows], rotation_camera_body=inp.rotation_camera_body[rows],
+                   forearm_m=inp.forearm_m[rows], R_camera_body=inp.R_camera_body[rows],
                    elbow_confidence=inp.elbow_confidence[rows], wrist_confidence=inp.wrist_confidence[rows])
 
 

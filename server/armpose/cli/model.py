@@ -27,7 +27,7 @@ def model_description(spec) -> dict:
         "source": spec.source,
         "upper_arm_m": spec.upper_arm_m,
         "forearm_m": spec.forearm_m,
-        "rotation_torso_base": spec.rotation_torso_base.tolist(),
+        "R_torso_base": spec.R_torso_base.tolist(),
         "comfort_q_rad": spec.comfort_q_rad.tolist(),
         "dh": [
             {"name": r.name, "alpha_rad": r.alpha_rad, "a_m": r.a_m, "r": r.r_segment,

@@ -39,9 +39,9 @@ AXES = ("X", "Y", "Z")
 
 def paper_scene(spec: ArmModelSpec) -> Scene:
     """The fig. 7 scene: ~100 px segments, ~30 px arm thickness, person facing the camera."""
-    camera = Camera(fx=1000.0, fy=1000.0, cx=360.0, cy=288.0, width=720, height=576)
+    camera = Camera(fx_px=1000.0, fy_px=1000.0, cx_px=360.0, cy_px=288.0, width_px=720, height_px=576)
     return Scene(camera=camera, shoulder_in_camera_m=np.array([-0.15, -0.05, 3.0]),
-                 rotation_camera_body=yaw_rotation(0.0), upper_arm_m=0.30, forearm_m=0.27)
+                 R_camera_body=yaw_rotation(0.0), upper_arm_m=0.30, forearm_m=0.27)
 
 
 @dataclass
@@ -137,7 +137,7 @@ def run_robustness(spec: ArmModelSpec, n_postures: int = 300, n_trials: int = 20
         missed[a] = float(np.mean(found & ((flags & missed_bits) != 0)))
         lost[a] = float(np.mean(~found))
 
-    longest = np.array([spec_len * scene.camera.fx / scene.shoulder_in_camera_m[2]
+    longest = np.array([spec_len * scene.camera.fx_px / scene.shoulder_in_camera_m[2]
                         for spec_len in (scene.upper_arm_m, scene.forearm_m)])
     result = RobustnessResult(amplitudes_px=amplitudes, abs_error_mm=errors, incidence=incidence,
                               missed_fraction=missed, lost_fraction=lost, n_postures=int(keep.sum()),

@@ -62,7 +62,7 @@ class ArmModelSpec:
         forearm_m: default elbow-to-wrist length l2 [m].
         joints: the four revolute rows (θ1..θ4).
         wrist: the fixed fifth row that carries the forearm to the wrist frame.
-        rotation_torso_base: (3, 3) rotation of DH frame 0 expressed in the torso frame
+        R_torso_base: (3, 3) rotation of DH frame 0 expressed in the torso frame
             (columns = base axes in torso coordinates), so ``p_torso = R @ p_base``.
         comfort_q_rad: (4,) comfortable posture used by the comfort cost.
         source: path of the file this came from ("" when built in code).
@@ -73,7 +73,7 @@ class ArmModelSpec:
     forearm_m: float
     joints: tuple[DHRow, DHRow, DHRow, DHRow]
     wrist: DHRow
-    rotation_torso_base: np.ndarray
+    R_torso_base: np.ndarray
     comfort_q_rad: np.ndarray
     source: str = ""
     notes: dict[str, str] = field(default_factory=dict)
@@ -209,7 +209,7 @@ def parse_model(text: str, path: str = "<string>") -> ArmModelSpec:
         forearm_m=_number(segments, "forearm_m", "segments", path, positive=True),
         joints=rows,  # type: ignore[arg-type]
         wrist=_row(doc.get("wrist", {}), "wrist", path, revolute=False),
-        rotation_torso_base=rpy_to_matrix(*(math.radians(v) for v in rpy)),
+        R_torso_base=rpy_to_matrix(*(math.radians(v) for v in rpy)),
         comfort_q_rad=np.radians(np.array(comfort, dtype=float)),
         source=path,
     )

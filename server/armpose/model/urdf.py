@@ -73,7 +73,7 @@ def generate_urdf(spec: ArmModelSpec, upper_arm_m: float | None = None, forearm_
         f"  <link name=\"{TORSO_FRAME}\"/>",
         f"  <link name=\"{BASE_FRAME}\"/>",
     ]
-    lines += _fixed("torso_to_base", TORSO_FRAME, BASE_FRAME, _origin((0, 0, 0), spec.rotation_torso_base))
+    lines += _fixed("torso_to_base", TORSO_FRAME, BASE_FRAME, _origin((0, 0, 0), spec.R_torso_base))
     parent, carried_r = BASE_FRAME, 0.0
     for index, row in enumerate(spec.joints, start=1):
         child = f"link{index}"

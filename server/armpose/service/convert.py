@@ -106,8 +106,8 @@ def camera_from_proto(msg, field: str = "camera") -> Camera:
     names = {"fx": "fx_px", "fy": "fy_px", "cx": "cx_px", "cy": "cy_px", "skew": "skew_px",
              "width": "width_px", "distortion": "distortion"}
     try:
-        return Camera(fx=msg.fx_px, fy=msg.fy_px, cx=msg.cx_px, cy=msg.cy_px, skew=msg.skew_px,
-                      distortion=tuple(msg.distortion), width=int(msg.width_px), height=int(msg.height_px))
+        return Camera(fx_px=msg.fx_px, fy_px=msg.fy_px, cx_px=msg.cx_px, cy_px=msg.cy_px, skew_px=msg.skew_px,
+                      distortion=tuple(msg.distortion), width_px=int(msg.width_px), height_px=int(msg.height_px))
     except InvalidInputError as exc:
         leaf = exc.field.rsplit(".", 1)[-1]
         raise InvalidInputError(f"{field}.{names.get(leaf, leaf)}", exc.reason) from exc
@@ -185,7 +185,7 @@ def frame_from_proto(req) -> Frame:
 # Core field names of a single frame -> SolveFrameRequest field paths.
 FRAME_FIELDS = {
     "elbow_px": "elbow", "wrist_px": "wrist", "elbow_confidence": "elbow.confidence",
-    "wrist_confidence": "wrist.confidence", "torso_rotation": "rotation_camera_body",
+    "wrist_confidence": "wrist.confidence", "R_camera_body": "rotation_camera_body",
     "shoulder.pixel_px": "shoulder", "shoulder.depth_m": "shoulder.depth.depth_m",
     "shoulder.position_in_camera_m": "shoulder.position_in_camera_m",
 }
@@ -320,7 +320,7 @@ def error_to_proto(err: InvalidInputError, msg, field_names: dict[str, str] | No
 
 # Core per-frame field names -> FrameArrays field names (the "shoulder" entry is set per
 # request from the shoulder mode used).
-ARRAY_FIELDS = {"torso_rotation": "rotation_camera_body", "shoulder": "shoulder_in_camera_m"}
+ARRAY_FIELDS = {"R_camera_body": "rotation_camera_body", "shoulder": "shoulder_in_camera_m"}
 
 
 def frame_count(msg, field: str = "frames") -> int:
@@ -378,7 +378,7 @@ def arrays_from_proto(msg, camera: Camera, n: int, upper_arm_m: float, forearm_m
         "elbow_px": elbow, "wrist_px": wrist, "shoulder_in_camera_m": shoulder,
         "upper_arm_m": per_frame(msg.upper_arm_m, f + "upper_arm_m", n, (), upper_arm_m),
         "forearm_m": per_frame(msg.forearm_m, f + "forearm_m", n, (), forearm_m),
-        "rotation_camera_body": rot,
+        "R_camera_body": rot,
         "elbow_confidence": per_frame(msg.elbow_confidence, f + "elbow_confidence", n, (), 1.0),
         "wrist_confidence": per_frame(msg.wrist_confidence, f + "wrist_confidence", n, (), 1.0),
     }
@@ -559,7 +559,7 @@ def frame_input(req, camera: Camera, side: str, upper_arm_m: float, forearm_m: f
     return BatchInput(
         camera=camera, elbow_px=row[:, 0:2], wrist_px=row[:, 2:4], shoulder_in_camera_m=row[:, 4:7],
         upper_arm_m=row[:, 7], forearm_m=row[:, 8],
-        rotation_camera_body=_FACING_CAMERA_1 if rotation is None else rotation[None],
+        R_camera_body=_FACING_CAMERA_1 if rotation is None else rotation[None],
         elbow_confidence=row[:, 9], wrist_confidence=row[:, 10], side=side)
 
 

@@ -114,7 +114,7 @@ class ArmPoseServicer(api_grpc.ArmPoseServicer):
         if inp is None:  # a non-finite value or a bad depth: the reference path names it
             solution = self.arm.solve_batch(SolveRequest(
                 camera=camera, frames=[cv.frame_from_proto(request)], side=side, upper_arm_m=l1, forearm_m=l2,
-                rotation_camera_body=rot, options=options))
+                R_camera_body=rot, options=options))
         else:
             solution = self.arm.solve_arrays(inp, options)
         if solution.errors:
@@ -288,7 +288,7 @@ def _model_response(arm: ArmPose) -> api_pb.GetModelResponse:
         name=spec.name, upper_arm_m=spec.upper_arm_m, forearm_m=spec.forearm_m,
         comfort_q_rad=np.asarray(spec.comfort_q_rad, float).tolist(), urdf=arm.kinematics.urdf,
         modeled_side=pb.ARM_SIDE_RIGHT, source=str(spec.source))
-    model.rotation_torso_base.row_major[:] = np.asarray(spec.rotation_torso_base, float).ravel().tolist()
+    model.rotation_torso_base.row_major[:] = np.asarray(spec.R_torso_base, float).ravel().tolist()
     for i, row in enumerate(spec.rows):
         revolute = i < 4
         msg = model.rows.add(name=row.name, alpha_rad=row.alpha_rad, a_m=row.a_m, r_segment=segments[row.r_segment],
