@@ -1,14 +1,18 @@
-"""The hand-encoded SolveBatch answer (armpose.service.convert.Wire) parses as the
-protobuf-built message, and the SolveFrame fast path (hand-encoded too) answers as the
-SolveRequest path."""
+"""The hand-encoded answers (armpose.service.wire) are byte for byte the protobuf
+serialization of the message with the same content (SolveBatch, SolveFrame,
+TrackSequence), and the SolveFrame fast path answers as the SolveRequest path."""
 
 from __future__ import annotations
+
+import asyncio
 
 import numpy as np
 import pytest
 
 from armpose import ArmPose, Frame, Shoulder, SolveRequest
-from armpose.service import convert as cv
+from armpose.service import arrays as ar
+from armpose.service import messages as mg
+from armpose.service import wire
 from armpose.service.servicer import ArmPoseServicer
 from armpose_client.arrays import from_proto
 from armpose_proto.v1 import armpose_service_pb2 as api_pb
@@ -19,8 +23,20 @@ class _Ctx:
     def time_remaining(self):
         return None
 
-    def is_active(self):
-        return True
+
+def _unary(servicer, method: str, req):
+    """The answer object of a servicer method (wire.Wire or a message), no gRPC."""
+    return asyncio.run(getattr(servicer, method)(req.SerializeToString(), _Ctx()))
+
+
+def _stream(servicer, requests):
+    async def messages():
+        for r in requests:
+            yield r.SerializeToString()
+
+    async def run():
+        return [a async for a in servicer.TrackSequence(messages(), _Ctx())]
+    return asyncio.run(run())
 
 
 def _batch_request(n: int, selection, bad=()):
@@ -32,46 +48,59 @@ def _batch_request(n: int, selection, bad=()):
     wrist = rng.normal([880, 860], 40, (n, 2))
     for i in bad:
         elbow[i, 0] = np.nan
-    cv.write_array(req.frames.elbow_px, elbow)
-    cv.write_array(req.frames.wrist_px, wrist)
-    cv.write_array(req.frames.shoulder_in_camera_m, np.array([-0.1, 0.05, 2.5]))
+    ar.write_array(req.frames.elbow_px, elbow)
+    ar.write_array(req.frames.wrist_px, wrist)
+    ar.write_array(req.frames.shoulder_in_camera_m, np.array([-0.1, 0.05, 2.5]))
     return req
 
 
 @pytest.mark.parametrize("selection", [pb.CANDIDATE_SELECTION_BEST_ONLY, pb.CANDIDATE_SELECTION_ALL])
-@pytest.mark.parametrize("n, bad", [(1, ()), (257, (0, 5, 256))])
-def test_wire_answer_equals_protobuf_answer(selection, n, bad):
-    servicer = ArmPoseServicer()
+@pytest.mark.parametrize("n, bad, chunk", [(1, (), 32768), (257, (0, 5, 256), 32768), (257, (0, 100, 256), 100)])
+def test_wire_answer_equals_protobuf_answer(selection, n, bad, chunk):
+    """Byte for byte, also when the batch is solved in chunks (the arrays' buffers of
+    every chunk follow each other under one header)."""
+    from armpose.service.limits import ServiceLimits
+    from armpose.service.requests import PartCache
+    from armpose.service.solving import read_setup, solve_message
+
+    limits = ServiceLimits(chunk_frames=chunk)
+    servicer = ArmPoseServicer(limits=limits)
     req = _batch_request(n, selection, bad)
-    wire = ArmPoseServicer.SolveBatch.__wrapped__(servicer, req, _Ctx(), type("C", (), {"frames": 0,
-                                                  "check_deadline": lambda self: None})())
-    got = api_pb.SolveBatchResponse.FromString(wire.SerializeToString())
-    assert wire.ByteSize() == len(wire.SerializeToString())
-    # the reference: the same arrays written through protobuf
-    solution, errors, names = servicer._solve_arrays(req.frames, cv.camera_from_proto(req.camera), "right",
-                                                     cv.options_from_proto(req.options), n, None, None, None)
-    k = 1 if selection == pb.CANDIDATE_SELECTION_BEST_ONLY else 4
+    answer = _unary(servicer, "SolveBatch", req)
+    data = answer.SerializeToString()
+    assert answer.ByteSize() == len(data)
+    # the reference: the whole batch solved at once, written through protobuf
+    setup = read_setup(req, servicer.arm, PartCache())
+    solution, errors, names = solve_message(servicer.arm, req.frames, setup, n)
     ref = api_pb.SolveBatchResponse(frame_count=n)
-    cv.write_array(ref.status, cv.status_to_proto(solution.status))
+    ar.write_array(ref.status, ar.status_to_proto(solution.status))
     rows = np.arange(n)
-    cv.fill_candidate_arrays(ref.candidates, cv.candidate_arrays(solution, rows, cv.ranked_slots(solution, rows, k)),
-                             k, False)
+    ar.fill_candidate_arrays(ref.candidates, ar.candidate_arrays(solution, rows, ar.ranked_slots(solution, rows, setup.k)),
+                             setup.k, False)
     for err in errors:
-        cv.error_to_proto(err, ref.errors.add(), names)
-    assert got == ref
-    assert len(got.errors) == len(bad)
+        ar.error_to_proto(err, ref.errors.add(), names)
+    assert data == ref.SerializeToString()
+    assert len(api_pb.SolveBatchResponse.FromString(data).errors) == len(bad)
 
 
 def test_wire_varint_and_empty_fields():
-    assert cv._varint(0) == b"\x00" and cv._varint(300) == b"\xac\x02"
-    msg = pb.Float64Array.FromString(cv.array_wire(np.zeros((0, 1, 3)), "<f8").SerializeToString())
+    assert wire._varint(0) == b"\x00" and wire._varint(300) == b"\xac\x02"
+    assert wire._varint(2 ** 32 - 1) == b"\xff\xff\xff\xff\x0f"
+    msg = pb.Float64Array.FromString(wire.array_wire(np.zeros((0, 1, 3)), "<f8").SerializeToString())
     assert list(msg.shape) == [0, 1, 3] and msg.data == b""
+    for arr in (np.zeros((0, 1, 3)), np.arange(6.0).reshape(2, 3), np.array(2.5)):
+        ref = pb.Float64Array()
+        ar.write_array(ref, arr)
+        assert wire.array_wire(arr, "<f8").SerializeToString() == ref.SerializeToString()
 
 
-def _solve_frame(servicer, req) -> api_pb.SolveFrameResponse:
-    wire = ArmPoseServicer.SolveFrame.__wrapped__(servicer, req, _Ctx(), type("C", (), {"frames": 0})())
-    assert wire.ByteSize() == len(wire.SerializeToString())
-    return api_pb.SolveFrameResponse.FromString(wire.SerializeToString())
+def _solve_frame(servicer, req, ref: api_pb.SolveFrameResponse | None = None) -> api_pb.SolveFrameResponse:
+    answer = _unary(servicer, "SolveFrame", req)
+    data = answer.SerializeToString()
+    assert answer.ByteSize() == len(data)
+    if ref is not None:
+        assert data == ref.SerializeToString(), "byte for byte as protobuf"
+    return api_pb.SolveFrameResponse.FromString(data)
 
 
 @pytest.mark.parametrize("mode", ["position", "depth", "scale_free"])
@@ -94,14 +123,14 @@ def test_solve_frame_fast_path_matches_library(mode):
         req.shoulder.scale_free.u_px, req.shoulder.scale_free.v_px = 920.0, 560.0
         shoulder = Shoulder("scale_free", pixel_px=np.array([920.0, 560.0]))
     resp = _solve_frame(servicer, req)
-    lib = arm.solve(SolveRequest(cv.camera_from_proto(req.camera),
+    lib = arm.solve(SolveRequest(mg.camera_from_proto(req.camera),
                                  [Frame(np.array([900.0, 700.0]), np.array([880.0, 860.0]), shoulder,
                                         elbow_confidence=0.9)], upper_arm_m=0.3, forearm_m=0.27))[0]
     assert resp.status == int(lib.status) + 1
     assert len(resp.candidates) == len(lib.candidates)
     for got, want in zip(resp.candidates, lib.candidates):
         ref = pb.Candidate()
-        cv.candidate_to_proto(want, ref)
+        mg.candidate_to_proto(want, ref)
         assert got == ref
 
 
@@ -126,16 +155,15 @@ def test_solve_frame_wire_answer_equals_protobuf_answer(selection, covariance):
         req.wrist.u_px, req.wrist.v_px = wrist
         p = req.shoulder.position_in_camera_m
         p.x, p.y, p.z = -0.1, 0.05, 2.5
-        resp = _solve_frame(servicer, req)
-        lib = arm.solve(SolveRequest(cv.camera_from_proto(req.camera), [Frame(
+        lib = arm.solve(SolveRequest(mg.camera_from_proto(req.camera), [Frame(
             elbow, wrist, Shoulder("position", position_in_camera_m=np.array([-0.1, 0.05, 2.5])))],
             upper_arm_m=0.3, forearm_m=0.27, options=SolveOptions(covariance=covariance)))[0]
         ref = api_pb.SolveFrameResponse(status=int(lib.status) + 1)
         k = 1 if selection == pb.CANDIDATE_SELECTION_BEST_ONLY else 4
         for want in lib.candidates[:k]:
-            cv.candidate_to_proto(want, ref.candidates.add())
+            mg.candidate_to_proto(want, ref.candidates.add())
             seen_flags.add(want.flags >= 128)
-        assert resp == ref
+        assert _solve_frame(servicer, req, ref) == ref
     assert seen_flags == {False, True}
 
 
@@ -157,14 +185,19 @@ def test_track_wire_answers_equal_protobuf_answers(selection, decoder, lag):
         for a, b in ((0, 20), (20, 20), (20, 50)):  # the middle message holds no frames
             req = api_pb.TrackSequenceRequest()
             if b > a:
-                cv.write_array(req.frames.elbow_px, elbow[a:b])
-                cv.write_array(req.frames.wrist_px, wrist[a:b])
-                cv.write_array(req.frames.shoulder_in_camera_m, np.array([-0.1, 0.05, 2.5]))
-                cv.write_array(req.frames.timestamps_s, np.arange(a, b) / 30)
+                ar.write_array(req.frames.elbow_px, elbow[a:b])
+                ar.write_array(req.frames.wrist_px, wrist[a:b])
+                ar.write_array(req.frames.shoulder_in_camera_m, np.array([-0.1, 0.05, 2.5]))
+                ar.write_array(req.frames.timestamps_s, np.arange(a, b) / 30)
             requests.append(req)
-        call = type("C", (), {"frames": 0, "check_deadline": lambda self: None})()
-        stream = ArmPoseServicer.TrackSequence.__wrapped__(ArmPoseServicer(), iter(requests), _Ctx(), call)
-        return [api_pb.TrackSequenceResponse.FromString(a.SerializeToString()) for a in stream]
+        out = []
+        for a in _stream(ArmPoseServicer(), requests):
+            data = a.SerializeToString()
+            msg = api_pb.TrackSequenceResponse.FromString(data)
+            # canonical bytes: protobuf writes the parsed message back identically
+            assert msg.SerializeToString() == data
+            out.append(msg)
+        return out
 
     got, want = answers(pb.ARRAY_ENCODING_BYTES), answers(pb.ARRAY_ENCODING_PACKED)
     assert len(got) == len(want) == 5

@@ -24,6 +24,7 @@ taking their neighbour's value.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -37,6 +38,15 @@ from armpose.model.spec import ArmModelSpec
 from armpose.sequence.joint_space import unwrap_branches
 
 KINDS = ("velocity", "acceleration")
+# Physical range of the timestamps: |t| <= 1e10 s (three centuries) and successive frames
+# at least 1 µs apart (a 1 MHz camera); beyond, the finite differences lose every digit.
+MAX_TIMESTAMP_S = 1e10
+MIN_STEP_S = 1e-6
+PROGRESS_FRAMES = 1024
+# Points in the torso frame within 10 m of the shoulder, joint angles within ±1e6 rad
+# (beyond, cos/sin and the differences lose their digits).
+MAX_POINT_M = 10.0
+MAX_ANGLE_RAD = 1e6
 
 
 @dataclass(frozen=True)
@@ -129,11 +139,16 @@ def smooth(f: np.ndarray, window: int) -> np.ndarray:
     return (c[hi] - c[lo]) / (hi - lo).reshape((-1,) + (1,) * (f.ndim - 1))
 
 
-def _checked(value, name: str, shape: tuple) -> np.ndarray:
+def _checked(value, name: str, shape: tuple, limit: float | None = None, unit: str = "") -> np.ndarray:
+    """``value`` as a finite array of ``shape`` (T free) with every |value| <= ``limit``."""
     arr = shaped_array(value, name, shape, free_dim="T")
     bad = np.flatnonzero(~np.isfinite(arr.reshape(arr.shape[0], -1)).all(axis=1)) if arr.size else []
     if len(bad):
         raise InvalidInputError(name, "must be finite (got NaN or inf)", frame=int(bad[0]))
+    if limit is not None and arr.size:
+        bad = np.flatnonzero(np.abs(arr.reshape(arr.shape[0], -1)).max(axis=1) > limit)
+        if bad.size:
+            raise InvalidInputError(name, f"must be within ±{limit:g} {unit}".rstrip(), frame=int(bad[0]))
     return arr
 
 
@@ -157,7 +172,8 @@ def _joint_from_points(spec: ArmModelSpec, elbow: np.ndarray, wrist: np.ndarray,
 
 def check_motion(spec: ArmModelSpec, timestamps_s, q=None, elbow_in_torso_m=None, wrist_in_torso_m=None,
                  smoothing_window: int = 0, singular_threshold: float = 1e-3,
-                 upper_arm_m: float | None = None, forearm_m: float | None = None) -> MotionReport:
+                 upper_arm_m: float | None = None, forearm_m: float | None = None,
+                 progress: Callable[[int], None] | None = None) -> MotionReport:
     """Joint velocities and accelerations of a trajectory, checked against the limits.
 
     Args:
@@ -172,6 +188,9 @@ def check_motion(spec: ArmModelSpec, timestamps_s, q=None, elbow_in_torso_m=None
             singular [m/rad].
         upper_arm_m, forearm_m: segment lengths [m] for the Jacobians; default: the
             median distances in the points, else the model's.
+        progress: called with the number of frames done every :data:`PROGRESS_FRAMES`
+            frames of the per-frame loop; it may raise to stop the work (the service
+            checks its deadline and cancellation there).
 
     Raises:
         InvalidInputError: naming the field (and frame) that is wrong.
@@ -180,9 +199,16 @@ def check_motion(spec: ArmModelSpec, timestamps_s, q=None, elbow_in_torso_m=None
     n = t.shape[0]
     if n < 3:
         raise InvalidInputError("timestamps_s", f"need at least 3 frames, got {n}")
+    bad = np.flatnonzero(np.abs(t) > MAX_TIMESTAMP_S)
+    if bad.size:
+        raise InvalidInputError("timestamps_s", f"must be within ±{MAX_TIMESTAMP_S:g} s", frame=int(bad[0]))
     bad = np.flatnonzero(np.diff(t) <= 0)
     if bad.size:
         raise InvalidInputError("timestamps_s", "must be strictly increasing", frame=int(bad[0]) + 1)
+    bad = np.flatnonzero(np.diff(t) < MIN_STEP_S)
+    if bad.size:
+        raise InvalidInputError("timestamps_s", f"successive timestamps must be at least {MIN_STEP_S:g} s apart",
+                                frame=int(bad[0]) + 1)
     integer = isinstance(smoothing_window, (int, np.integer)) and not isinstance(smoothing_window, bool)
     if not integer or smoothing_window < 0:
         raise InvalidInputError("smoothing_window", f"must be an integer >= 0, got {smoothing_window!r}")
@@ -196,15 +222,15 @@ def check_motion(spec: ArmModelSpec, timestamps_s, q=None, elbow_in_torso_m=None
             raise InvalidInputError(name, f"must be finite and > 0, got {value!r}")
 
     if points:
-        elbow = _checked(elbow_in_torso_m, "elbow_in_torso_m", (n, 3))
-        wrist = _checked(wrist_in_torso_m, "wrist_in_torso_m", (n, 3))
+        elbow = _checked(elbow_in_torso_m, "elbow_in_torso_m", (n, 3), MAX_POINT_M, "m")
+        wrist = _checked(wrist_in_torso_m, "wrist_in_torso_m", (n, 3), MAX_POINT_M, "m")
         l1 = float(upper_arm_m) if upper_arm_m is not None else float(np.median(np.linalg.norm(elbow, axis=1)))
         l2 = float(forearm_m) if forearm_m is not None else float(np.median(np.linalg.norm(wrist - elbow, axis=1)))
         q_traj = _joint_from_points(spec, elbow, wrist, l1, l2)
         x = smooth(np.hstack([elbow, wrist]), smoothing_window)
         x_dot, x_ddot = first_derivative(x, t), second_derivative(x, t)
     else:
-        qa = _checked(q, "q", (n, 4))
+        qa = _checked(q, "q", (n, 4), MAX_ANGLE_RAD, "rad")
         l1 = spec.upper_arm_m if upper_arm_m is None else float(upper_arm_m)
         l2 = spec.forearm_m if forearm_m is None else float(forearm_m)
         q_traj = np.unwrap(qa, axis=0)
@@ -216,6 +242,8 @@ def check_motion(spec: ArmModelSpec, timestamps_s, q=None, elbow_in_torso_m=None
     if points:
         vel, acc = np.empty((n, 4)), np.empty((n, 4))
     for i in range(n):
+        if progress is not None and i % PROGRESS_FRAMES == 0:
+            progress(i)
         jac = arm.point_jacobian(q_traj[i])
         sv_min[i] = np.linalg.svd(jac, compute_uv=False)[-1]
         if points:

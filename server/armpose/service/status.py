@@ -8,6 +8,7 @@ error                              code                details
 :class:`ResourceLimitError`        RESOURCE_EXHAUSTED  QuotaFailure (limit name, value)
 :class:`Unavailable`               UNIMPLEMENTED       message only
 :class:`DeadlineExceeded`          DEADLINE_EXCEEDED   message only
+:class:`Cancelled`                 CANCELLED           message only
 :class:`armpose.ModelFileError`,   INVALID_ARGUMENT    BadRequest (the file's field)
 :class:`armpose.CalibrationFileError`
 anything else                      INTERNAL            generic message; trace logged only
@@ -19,7 +20,6 @@ from __future__ import annotations
 import grpc
 from google.protobuf import any_pb2
 from google.rpc import code_pb2, error_details_pb2, status_pb2
-from grpc_status import rpc_status
 
 from armpose.errors import CalibrationFileError, InvalidInputError, ModelFileError
 
@@ -45,7 +45,13 @@ class Unavailable(Exception):
 
 
 class DeadlineExceeded(Exception):
-    """The client's deadline passed while the call was running."""
+    """The client's deadline passed while the call was running (or a stream was idle
+    for longer than the server allows)."""
+
+
+class Cancelled(Exception):
+    """The call was cancelled (by the client, or by the server at the end of its
+    shutdown grace) while its work was running."""
 
 
 def to_status(exc: BaseException) -> tuple[grpc.StatusCode, status_pb2.Status]:
@@ -60,14 +66,11 @@ def to_status(exc: BaseException) -> tuple[grpc.StatusCode, status_pb2.Status]:
         return grpc.StatusCode.RESOURCE_EXHAUSTED, _status(code_pb2.RESOURCE_EXHAUSTED, str(exc), detail)
     if isinstance(exc, Unavailable):
         return grpc.StatusCode.UNIMPLEMENTED, _status(code_pb2.UNIMPLEMENTED, str(exc))
+    if isinstance(exc, Cancelled):
+        return grpc.StatusCode.CANCELLED, _status(code_pb2.CANCELLED, str(exc) or "cancelled")
     if isinstance(exc, DeadlineExceeded):
         return grpc.StatusCode.DEADLINE_EXCEEDED, _status(code_pb2.DEADLINE_EXCEEDED, str(exc) or "deadline exceeded")
     return grpc.StatusCode.INTERNAL, _status(code_pb2.INTERNAL, INTERNAL_MESSAGE)
-
-
-def abort(context: grpc.ServicerContext, status: status_pb2.Status):
-    """End the call with ``status`` (raises, as ``context.abort_with_status`` does)."""
-    context.abort_with_status(rpc_status.to_status(status))
 
 
 def _bad_request(field: str, reason: str, message: str) -> tuple[grpc.StatusCode, status_pb2.Status]:
