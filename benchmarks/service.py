@@ -2,7 +2,7 @@
 """Service throughput and latency next to the in-process library, in one run.
 
     python benchmarks/service.py [--frames 100000] [--calls 2000] [--chunk 256] [--repeats 3]
-    python benchmarks/service.py --compare-servers     # also: gRPC server settings side by side
+    python benchmarks/service.py --compare-tree /tmp/before   # before/after: another checkout's server
 
 Prints: unary SolveFrame latency p50/p99 next to the gRPC floor (a health Check on the
 same server) and the in-process solve; SolveBatch frames/s with raw-bytes and
@@ -23,8 +23,12 @@ from __future__ import annotations
 import argparse
 import asyncio
 import multiprocessing
+import os
+import subprocess
+import sys
 import time
 from concurrent import futures
+from pathlib import Path
 
 import grpc
 import numpy as np
@@ -76,24 +80,19 @@ def _servers(max_bytes: int):
     returns the real servicer's answer to the first request of that shape (cached)."""
     from armpose.service.servicer import ArmPoseServicer, ServiceLimits
 
-    real, port = create_server("127.0.0.1:0", max_workers=8, max_message_bytes=max_bytes, max_batch_frames=10 ** 7)
-    servicer, cache = ArmPoseServicer(limits=ServiceLimits(10 ** 7, max_bytes)), {}
+    limits = ServiceLimits(max_message_bytes=max_bytes, max_batch_frames=10 ** 7)
+    real, port = create_server("127.0.0.1:0", max_workers=2, limits=limits)
+    servicer, cache = ArmPoseServicer(limits=limits), {}
 
     class _Ctx:
         def time_remaining(self):
             return None
 
-    class _Call:
-        frames = 0
-
-        def check_deadline(self):
-            pass
-
     def handler(request_bytes, context):
         req = api.SolveBatchRequest.FromString(request_bytes)
         key = (req.frames.elbow_px.shape[0], req.selection, req.response_encoding)
         if key not in cache:
-            cache[key] = ArmPoseServicer.SolveBatch.__wrapped__(servicer, req, _Ctx(), _Call()).SerializeToString()
+            cache[key] = asyncio.run(servicer.SolveBatch(request_bytes, _Ctx())).SerializeToString()
         return cache[key]
 
     generic = grpc.method_handlers_generic_handler("armpose.v1.ArmPose", {
@@ -114,52 +113,79 @@ def _child(conn, max_bytes: int) -> None:
     stop(real, 1.0)
 
 
-# Server settings compared by --compare-servers: (name, grpc options, worker threads); the
-# first is what create_server uses. "aio" is a grpc.aio server running the same servicer's
-# SolveFrame on its event loop (happy path only: a prototype to measure, not a server).
-SERVER_VARIANTS = (
-    ("sync (create_server)", (), 16),
-    ("sync, optimization_target=latency", (("grpc.optimization_target", "latency"),), 16),
-    ("sync, 2 worker threads", (), 2),
-    ("sync, so_reuseport=1", (("grpc.so_reuseport", 1),), 16),
-    ("aio, handler on the event loop", None, 0),
-)
+# --compare-tree: the server of another checkout (e.g. `git worktree add /tmp/before
+# 9f9b3e4`) in its own process, next to this tree's, both driven by this tree's client.
+_TREE_SERVER = r"""
+import sys
+from armpose.runtime import tune_allocator
+tune_allocator()
+import armpose
+from armpose.service import create_server
+server, port = create_server("127.0.0.1:0", max_message_bytes=%d, max_batch_frames=10 ** 7)
+print(port, armpose.__file__, flush=True)
+sys.stdin.readline()
+"""
 
 
-def _variant_child(conn, options, workers: int) -> None:
-    tune_allocator()
-    if options is None:
-        asyncio.run(_aio_server(conn))
-        return
-    server, port = create_server("127.0.0.1:0", max_workers=workers, grpc_options=options)
-    conn.send(port)
-    conn.recv()
-    stop(server, 0.5)
+def _tree_server(path: str):
+    """(process, port) of the server of the checkout at ``path``."""
+    env = dict(os.environ, PYTHONPATH=f"{path}/server:{path}/client")
+    proc = subprocess.Popen([sys.executable, "-c", _TREE_SERVER % MAX_BYTES], env=env, stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, text=True, cwd=path)
+    port, where = proc.stdout.readline().split()
+    assert where.startswith(str(Path(path).resolve())), f"{path}: imported {where}"
+    return proc, int(port)
 
 
-async def _aio_server(conn) -> None:
-    from grpc_health.v1 import health, health_pb2, health_pb2_grpc
-
-    from armpose.service.servicer import ArmPoseServicer
-
-    servicer = ArmPoseServicer()
-
-    async def solve_frame(request, context):
-        return servicer.SolveFrame(request, context)
-
-    server = grpc.aio.server()
-    server.add_generic_rpc_handlers((grpc.method_handlers_generic_handler("armpose.v1.ArmPose", {
-        "SolveFrame": grpc.unary_unary_rpc_method_handler(
-            solve_frame, request_deserializer=api.SolveFrameRequest.FromString,
-            response_serializer=lambda r: r.SerializeToString())}),))
-    health_servicer = health.aio.HealthServicer()
-    health_pb2_grpc.add_HealthServicer_to_server(health_servicer, server)
-    port = server.add_insecure_port("127.0.0.1:0")
-    await server.start()
-    await health_servicer.set("", health_pb2.HealthCheckResponse.SERVING)
-    conn.send(port)
-    await asyncio.get_running_loop().run_in_executor(None, conn.recv)
-    await server.stop(0.5)
+def _compare_trees(before: str, camera, common, elbow_px, wrist_px, t, args) -> None:
+    """SolveFrame latency, SolveBatch and TrackSequence frames/s of two checkouts' servers,
+    calls interleaved (each figure the median of ``--repeats`` runs)."""
+    here = str(Path(__file__).resolve().parents[1])
+    running = [(name, *_tree_server(path)) for name, path in (("before", before), ("after", here))]
+    clients = {name: ArmPoseClient(f"127.0.0.1:{port}", timeout_s=600, options=CHANNEL_OPTIONS)
+               for name, _, port in running}
+    fns = {}
+    for name, c in clients.items():
+        fns[(name, "SolveFrame")] = lambda i, c=c: c.solve_frame(camera, elbow_px[i % 1000], wrist_px[i % 1000],
+                                                                 **common)
+        fns[(name, "floor")] = lambda i, c=c: c.health()
+    lat = _median_latencies(fns, max(args.calls, 2000), args.repeats)
+    n = args.frames
+    chunks = [dict(elbow_px=elbow_px[a:a + args.chunk], wrist_px=wrist_px[a:a + args.chunk],
+                   timestamps_s=t[a:a + args.chunk], **{k: v for k, v in common.items() if k == "shoulder_in_camera_m"})
+              for a in range(0, args.stream_frames, args.chunk)]
+    shared = {k: v for k, v in common.items() if k != "shoulder_in_camera_m"}
+    viterbi = chunks[:max(1, args.viterbi_frames // args.chunk)]
+    m = sum(len(ch["timestamps_s"]) for ch in viterbi)
+    for c in clients.values():  # warm-up: a server compiles the decoder's kernels on first use
+        list(c.track(camera, viterbi[:2], decoder="viterbi", **shared))
+        c.solve_batch(camera, elbow_px[:1000], wrist_px[:1000], **common)
+    rates: dict = {}
+    for _ in range(args.repeats):
+        for name, c in clients.items():
+            for best in (True, False):
+                s = _seconds(lambda: c.solve_batch(camera, elbow_px[:n], wrist_px[:n], best_only=best, **common))
+                rates.setdefault((name, f"SolveBatch bytes, {'best' if best else 'all 4'}"), []).append(n / s)
+            s = _seconds(lambda: list(c.track(camera, chunks, decoder="single", best_only=True, **shared)))
+            rates.setdefault((name, f"TrackSequence single, best, {args.chunk}-frame chunks"), []).append(
+                args.stream_frames / s)
+            s = _seconds(lambda: list(c.track(camera, viterbi, decoder="viterbi", best_only=True, **shared)))
+            rates.setdefault((name, "TrackSequence viterbi, best"), []).append(m / s)
+    print(f"\nbefore ({before}) / after (this tree), side by side in one run, calls interleaved, "
+          f"median of {args.repeats}:")
+    print(f"  {'figure':<44} {'before':>12} {'after':>12}")
+    for what in ("SolveFrame", "floor"):
+        for q, label in ((0, "p50"), (1, "p99")):
+            print(f"  {what + ' ' + label + ' [ms]':<44} {lat[('before', what)][q]:>12.3f} {lat[('after', what)][q]:>12.3f}")
+    for key in dict.fromkeys(k for _, k in rates):
+        print(f"  {key + ' [frames/s]':<44} {np.median(rates[('before', key)]):>12,.0f} "
+              f"{np.median(rates[('after', key)]):>12,.0f}")
+    for c in clients.values():
+        c.close()
+    for _, proc, _ in running:
+        proc.stdin.close()
+        proc.kill()
+        proc.wait(10)
 
 
 # --- measurements -----------------------------------------------------------------------
@@ -267,32 +293,6 @@ def _streams(client, arm, spec, scene, camera, common, t, elbow_px, wrist_px, ar
                   f"{m / lib_s:,.0f} frames/s; service/library {lib_s / svc_s:.2f}x)")
 
 
-def _compare_servers(camera, common, elbow_px, wrist_px, calls: int, repeats: int) -> None:
-    """SolveFrame and floor latency of each of SERVER_VARIANTS, every server in its own
-    child process, all measured in one interleaved loop."""
-    ctx = multiprocessing.get_context("spawn")
-    running = []
-    for name, options, workers in SERVER_VARIANTS:
-        parent, child_conn = ctx.Pipe()
-        proc = ctx.Process(target=_variant_child, args=(child_conn, options, workers), daemon=True)
-        proc.start()
-        running.append((name, proc, parent, ArmPoseClient(f"127.0.0.1:{parent.recv()}")))
-    fns = {}
-    for name, _, _, c in running:
-        fns[(name, "SolveFrame")] = lambda i, c=c: c.solve_frame(camera, elbow_px[i % 1000], wrist_px[i % 1000],
-                                                                 **common)
-        fns[(name, "floor")] = lambda i, c=c: c.health()
-    got = _median_latencies(fns, calls, repeats)
-    print(f"\ngRPC server settings side by side ({calls} calls per run, interleaved, median of {repeats} runs):")
-    print(f"  {'server':<36} {'SolveFrame p50':>14} {'p99':>7} {'floor p50':>10} {'p99':>7}  [ms]")
-    for name, proc, parent, c in running:
-        (p50, p99), (f50, f99) = got[(name, "SolveFrame")], got[(name, "floor")]
-        print(f"  {name:<36} {p50:>14.3f} {p99:>7.3f} {f50:>10.3f} {f99:>7.3f}")
-        c.close()
-        parent.send("stop")
-        proc.join(10)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=100_000, help="frames per SolveBatch call")
@@ -304,8 +304,8 @@ def main() -> None:
                         help="frames through TrackSequence with the (slower) Viterbi decoder")
     parser.add_argument("--in-process", action="store_true",
                         help="run the servers in this process (default: a child process, as a real deployment)")
-    parser.add_argument("--compare-servers", action="store_true",
-                        help="also measure gRPC server settings (and a grpc.aio server) side by side")
+    parser.add_argument("--compare-tree", metavar="PATH",
+                        help="only compare this tree's server with the one of the checkout at PATH (before/after)")
     args = parser.parse_args()
     tune_allocator()  # the library figures get the server's allocator setting
     spec, scene, t, elbow_px, wrist_px = _data(max(args.frames, args.stream_frames))
@@ -313,6 +313,9 @@ def main() -> None:
     camera = Camera(scene.camera.fx_px, scene.camera.fy_px, scene.camera.cx_px, scene.camera.cy_px)
     common = dict(shoulder_in_camera_m=scene.shoulder_in_camera_m, rotation_camera_body=scene.R_camera_body,
                   upper_arm_m=scene.upper_arm_m, forearm_m=scene.forearm_m)
+    if args.compare_tree:
+        _compare_trees(args.compare_tree, camera, common, elbow_px, wrist_px, t, args)
+        return
     if args.in_process:
         real, port, echo, echo_port = _servers(MAX_BYTES)
     else:
@@ -339,8 +342,6 @@ def main() -> None:
         else:
             parent.send("stop")
             proc.join(10)
-    if args.compare_servers:
-        _compare_servers(camera, common, elbow_px, wrist_px, max(args.calls, 2000), args.repeats)
 
 
 if __name__ == "__main__":

@@ -29,6 +29,9 @@ import numpy as np
 from armpose.errors import CalibrationFileError, InvalidInputError
 
 _DISTORTION_SIZES = (0, 4, 5, 8, 12, 14)
+# Physical ranges (docs/SERVICE.md, "Ranges"): focal lengths 1 px to 1e6 px, principal
+# point, skew and image size within 1e6 px, distortion coefficients within ±1e3.
+MIN_FOCAL_PX, MAX_IMAGE_PX, MAX_DISTORTION = 1.0, 1e6, 1e3
 
 
 @dataclass(frozen=True)
@@ -65,13 +68,23 @@ class Camera:
         for name in ("fx_px", "fy_px"):
             if getattr(self, name) <= 0:
                 raise InvalidInputError(f"{prefix}.{name}", f"focal length must be > 0 px, got {getattr(self, name)!r}")
+            if not MIN_FOCAL_PX <= getattr(self, name) <= MAX_IMAGE_PX:
+                raise InvalidInputError(f"{prefix}.{name}", f"focal length must be in [{MIN_FOCAL_PX:g}, "
+                                        f"{MAX_IMAGE_PX:g}] px, got {getattr(self, name)!r}")
+        for name in ("cx_px", "cy_px", "skew_px"):
+            if abs(getattr(self, name)) > MAX_IMAGE_PX:
+                raise InvalidInputError(f"{prefix}.{name}", f"must be within ±{MAX_IMAGE_PX:g} px, "
+                                        f"got {getattr(self, name)!r}")
         if len(self.distortion) not in _DISTORTION_SIZES:
             raise InvalidInputError(f"{prefix}.distortion",
                                     f"OpenCV takes 0, 4, 5, 8, 12 or 14 coefficients, got {len(self.distortion)}")
         if not all(math.isfinite(v) for v in self.distortion):
             raise InvalidInputError(f"{prefix}.distortion", "coefficients must be finite")
-        if self.width_px < 0 or self.height_px < 0:
-            raise InvalidInputError(f"{prefix}.width_px", "image size must be >= 0")
+        if any(abs(v) > MAX_DISTORTION for v in self.distortion):
+            raise InvalidInputError(f"{prefix}.distortion", f"coefficients must be within ±{MAX_DISTORTION:g}")
+        for name in ("width_px", "height_px"):
+            if not 0 <= getattr(self, name) <= MAX_IMAGE_PX:
+                raise InvalidInputError(f"{prefix}.{name}", f"image size must be in [0, {MAX_IMAGE_PX:g}] px")
 
     @property
     def matrix(self) -> np.ndarray:

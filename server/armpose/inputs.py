@@ -20,6 +20,20 @@ from armpose.errors import InvalidInputError
 FACING_CAMERA = np.diag([-1.0, -1.0, 1.0])
 SIDES = ("right", "left")
 
+# Physical ranges of the inputs (also documented in docs/SERVICE.md, "Ranges"). Beyond
+# them the arithmetic loses its digits or overflows, so a value outside is a bad input,
+# not a pose: keypoints within ±1e7 px (off-image points are allowed), the shoulder
+# within 1 km of the camera, segment lengths 1 cm to 5 m.
+MAX_PIXEL_PX = 1e7
+MAX_DISTANCE_M = 1e3
+MIN_SEGMENT_M, MAX_SEGMENT_M = 0.01, 5.0
+# Options: (low, high) of each numeric field.
+OPTION_RANGES = {
+    "pixel_sigma_px": (0.0, 1e4), "limit_margin_sigmas": (0.0, 1e3), "miss_tolerance_sigmas": (0.0, 1e3),
+    "double_root_tol_m": (0.0, 1.0), "straight_arm_tol_rad": (0.0, math.pi), "min_confidence": (0.0, 1.0),
+    "weight_limit": (0.0, 1e6), "weight_comfort": (0.0, 1e6), "weight_geometry": (0.0, 1e6),
+}
+
 
 @dataclass(frozen=True)
 class SolveOptions:
@@ -59,12 +73,14 @@ class SolveOptions:
     covariance: bool = False
 
     def validate(self, prefix: str = "options") -> None:
-        """Raise :class:`InvalidInputError` for a negative or non-finite option."""
+        """Raise :class:`InvalidInputError` for an option outside its range
+        (:data:`OPTION_RANGES`; NaN and inf are outside every range)."""
         for name, value in self.__dict__.items():
             if isinstance(value, bool):
                 continue
-            if not math.isfinite(value) or value < 0:  # math: 10x cheaper than numpy on a scalar
-                raise InvalidInputError(f"{prefix}.{name}", f"must be finite and >= 0, got {value!r}")
+            low, high = OPTION_RANGES.get(name, (0.0, math.inf))
+            if not (low <= value <= high) or not math.isfinite(value):  # math: 10x cheaper than numpy
+                raise InvalidInputError(f"{prefix}.{name}", f"must be finite and in [{low:g}, {high:g}], got {value!r}")
 
 
 @dataclass
@@ -139,7 +155,12 @@ class BatchInput:
         if not np.isfinite(total):
             return False
         conf = np.concatenate([_distinct(self.elbow_confidence), _distinct(self.wrist_confidence)])
-        if not (shoulder[:, 2].min() > 0 and l1.min() > 0 and l2.min() > 0 and conf.min() >= 0 and conf.max() <= 1):
+        if not (shoulder[:, 2].min() > 0 and conf.min() >= 0 and conf.max() <= 1):
+            return False
+        lengths = np.concatenate([l1, l2])
+        pixels = (self.elbow_px.min(), self.elbow_px.max(), self.wrist_px.min(), self.wrist_px.max())
+        if not (MIN_SEGMENT_M <= lengths.min() and lengths.max() <= MAX_SEGMENT_M
+                and max(map(abs, pixels)) <= MAX_PIXEL_PX and np.abs(shoulder).max() <= MAX_DISTANCE_M):
             return False
         if not (rot == rot[:1]).all():
             return False
@@ -157,8 +178,9 @@ class BatchInput:
             return False
         if not all(map(math.isfinite, points + shoulder + lengths + list(rot))):
             return False
-        return (shoulder[2] > 0 and min(lengths) > 0 and all(0 <= c <= 1 for c in conf)
-                and _proper_rotation(rot))
+        return (shoulder[2] > 0 and MIN_SEGMENT_M <= min(lengths) and max(lengths) <= MAX_SEGMENT_M
+                and all(0 <= c <= 1 for c in conf) and max(map(abs, points)) <= MAX_PIXEL_PX
+                and max(map(abs, shoulder)) <= MAX_DISTANCE_M and _proper_rotation(rot))
 
     def slice(self, start: int, stop: int) -> "BatchInput":
         """Frames ``start:stop`` (views, no copy)."""
@@ -176,16 +198,22 @@ class BatchInput:
             for i in np.flatnonzero(mask):
                 bad.setdefault(int(i), InvalidInputError(name, reason, frame=int(i)))
 
-        check(~np.isfinite(self.elbow_px).all(axis=1), "elbow_px", "must be finite (got NaN or inf)")
-        check(~np.isfinite(self.wrist_px).all(axis=1), "wrist_px", "must be finite (got NaN or inf)")
         shoulder = self.shoulder_in_camera_m
-        check(~np.isfinite(shoulder).all(axis=1), "shoulder", "must be finite (got NaN or inf)")
         with np.errstate(invalid="ignore"):
+            for name in ("elbow_px", "wrist_px"):
+                value = getattr(self, name)
+                check(~np.isfinite(value).all(axis=1), name, "must be finite (got NaN or inf)")
+                check(~(np.abs(value) <= MAX_PIXEL_PX).all(axis=1), name, f"must be within ±{MAX_PIXEL_PX:g} px")
+            check(~np.isfinite(shoulder).all(axis=1), "shoulder", "must be finite (got NaN or inf)")
             check(~(shoulder[:, 2] > 0), "shoulder", "must be in front of the camera (z > 0)")
+            check(~(np.abs(shoulder) <= MAX_DISTANCE_M).all(axis=1), "shoulder",
+                  f"must be within {MAX_DISTANCE_M:g} m of the camera")
             for name in ("upper_arm_m", "forearm_m"):
                 value = getattr(self, name)
                 check(~np.isfinite(value), name, "must be finite")
                 check(~(value > 0), name, "segment length must be > 0")
+                check(~((value >= MIN_SEGMENT_M) & (value <= MAX_SEGMENT_M)), name,
+                      f"segment length must be in [{MIN_SEGMENT_M:g}, {MAX_SEGMENT_M:g}] m")
             rot = self.R_camera_body
             # Usually every frame shares one rotation: check it once.
             shared = rot.shape[0] > 0 and bool(np.all(rot == rot[:1]))

@@ -14,7 +14,7 @@ import numpy as np
 
 from armpose.camera import Camera
 from armpose.errors import InvalidInputError
-from armpose.inputs import BatchInput, SolveOptions, shoulder_from_depth
+from armpose.inputs import MAX_DISTANCE_M, MAX_PIXEL_PX, BatchInput, SolveOptions, shoulder_from_depth
 from armpose.model.spec import ArmModelSpec
 
 SHOULDER_MODES = ("position", "depth", "scale_free")
@@ -51,6 +51,10 @@ class Shoulder:
         depth = 1.0 if self.mode == "scale_free" else self.depth_m
         if depth is None or not np.isfinite(depth) or depth <= 0:
             raise InvalidInputError(f"{field_path}.depth_m", f"must be a finite depth > 0 m, got {depth!r}")
+        if depth > MAX_DISTANCE_M:
+            raise InvalidInputError(f"{field_path}.depth_m", f"must be at most {MAX_DISTANCE_M:g} m, got {depth!r}")
+        if np.abs(pixel).max() > MAX_PIXEL_PX:
+            raise InvalidInputError(f"{field_path}.pixel_px", f"must be within ±{MAX_PIXEL_PX:g} px")
         return shoulder_from_depth(camera, pixel[None], depth)[0]
 
 

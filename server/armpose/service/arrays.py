@@ -19,7 +19,7 @@ import numpy as np
 from armpose.camera import Camera
 from armpose.errors import InvalidInputError
 from armpose.flags import FrameStatus
-from armpose.inputs import FACING_CAMERA
+from armpose.inputs import FACING_CAMERA, MAX_DISTANCE_M, MAX_PIXEL_PX
 from armpose.solution import SLOTS, BatchSolution
 
 # --- arrays -------------------------------------------------------------------------
@@ -216,13 +216,16 @@ def arrays_from_proto(msg, camera: Camera, n: int, upper_arm_m: float, forearm_m
         px = per_frame(msg.shoulder_px, f + "shoulder_px", n, (2,), None)
         depth = per_frame(msg.shoulder_depth_m, f + "shoulder_depth_m", n, (), 1.0)
         names["shoulder"] = "shoulder_px"
-        shoulder = np.array(camera.pixels_to_rays(np.where(np.isfinite(px), px, 0.0)) * depth[:, None])
-        for i in np.flatnonzero(~np.isfinite(px).all(axis=1)):
-            pre[int(i)] = InvalidInputError("shoulder_px", "must be finite (got NaN or inf)", frame=int(i))
         with np.errstate(invalid="ignore"):
-            bad_depth = ~(np.isfinite(depth) & (depth > 0))
+            good_px = (np.abs(px) <= MAX_PIXEL_PX).all(axis=1)
+            bad_depth = ~((depth > 0) & (depth <= MAX_DISTANCE_M))
+        shoulder = np.array(camera.pixels_to_rays(np.where(good_px[:, None], px, 0.0)) * depth[:, None])
+        for i in np.flatnonzero(~good_px):
+            pre[int(i)] = InvalidInputError("shoulder_px", f"must be finite and within ±{MAX_PIXEL_PX:g} px",
+                                            frame=int(i))
         for i in np.flatnonzero(bad_depth):
-            pre.setdefault(int(i), InvalidInputError("shoulder_depth_m", "must be a finite depth > 0 m", frame=int(i)))
+            pre.setdefault(int(i), InvalidInputError("shoulder_depth_m", f"must be a depth in (0, {MAX_DISTANCE_M:g}] m",
+                                                     frame=int(i)))
         if pre:
             shoulder[list(pre)] = np.nan
     rot = per_frame(msg.rotation_camera_body, f + "rotation_camera_body", n, (3, 3),

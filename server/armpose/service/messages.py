@@ -14,7 +14,7 @@ import numpy as np
 
 from armpose.camera import Camera
 from armpose.errors import InvalidInputError
-from armpose.inputs import FACING_CAMERA, SolveOptions
+from armpose.inputs import FACING_CAMERA, MAX_DISTANCE_M, MAX_PIXEL_PX, MAX_SEGMENT_M, MIN_SEGMENT_M, SolveOptions
 from armpose.request import Frame, Shoulder
 from armpose.solution import Candidate
 from armpose_proto.v1 import types_pb2 as pb
@@ -71,12 +71,14 @@ def rotation_from_proto(msg, field: str) -> np.ndarray | None:
 
 
 def optional_length(msg, name: str, field: str | None = None) -> float | None:
-    """An ``optional double`` length [m] (None when absent); must be finite and > 0."""
+    """An ``optional double`` segment length [m] (None when absent), in the core's range
+    [MIN_SEGMENT_M, MAX_SEGMENT_M]."""
     if not msg.HasField(name):
         return None
     value = getattr(msg, name)
-    if not math.isfinite(value) or value <= 0:
-        raise InvalidInputError(field or name, f"must be a finite length > 0 m, got {value!r}")
+    if not (MIN_SEGMENT_M <= value <= MAX_SEGMENT_M):
+        raise InvalidInputError(field or name, f"must be a segment length in [{MIN_SEGMENT_M:g}, "
+                                f"{MAX_SEGMENT_M:g}] m, got {value!r}")
     return float(value)
 
 
@@ -184,7 +186,7 @@ def frame_input(req, camera: Camera, side: str, upper_arm_m: float, forearm_m: f
     elif mode == "depth":
         d = sh.depth
         shoulder, depth = [d.u_px, d.v_px], d.depth_m
-        if not (math.isfinite(depth) and depth > 0):
+        if not (0 < depth <= MAX_DISTANCE_M):  # (NaN too) the reference path names it
             return None
     elif mode == "scale_free":
         shoulder, depth = [sh.scale_free.u_px, sh.scale_free.v_px], 1.0
@@ -192,6 +194,8 @@ def frame_input(req, camera: Camera, side: str, upper_arm_m: float, forearm_m: f
         raise InvalidInputError("shoulder", "required: set one of position_in_camera_m, depth, scale_free")
     keypoints = [e.u_px, e.v_px, w.u_px, w.v_px]
     if not (all(map(math.isfinite, keypoints)) and all(map(math.isfinite, shoulder))):
+        return None
+    if mode != "position_in_camera_m" and max(map(abs, shoulder)) > MAX_PIXEL_PX:
         return None
     if mode != "position_in_camera_m":
         shoulder = shoulder_from_depth(camera, np.array([shoulder]), depth)[0].tolist()
