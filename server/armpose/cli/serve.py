@@ -100,8 +100,6 @@ def run(args) -> int:
 
     tune_allocator()  # keep the solver's large temporaries in the heap (armpose.runtime)
     logging.basicConfig(level=args.log_level.upper(), format="%(asctime)s %(levelname)s %(name)s: %(message)s")
-    server, port = create_server(f"{args.host}:{args.port}", **server_kwargs(args))
-    print(f"armpose serve: listening on {args.host}:{port}", file=sys.stderr, flush=True)
     done = threading.Event()
 
     def on_signal(signum, frame):
@@ -109,8 +107,11 @@ def run(args) -> int:
                                                   signum, args.drain_s, args.grace_s)
         done.set()
 
+    # Handlers first: a signal that comes as soon as the port is printed is a clean stop.
     signal.signal(signal.SIGTERM, on_signal)
     signal.signal(signal.SIGINT, on_signal)
+    server, port = create_server(f"{args.host}:{args.port}", **server_kwargs(args))
+    print(f"armpose serve: listening on {args.host}:{port}", file=sys.stderr, flush=True)
     while not done.wait(3600):
         pass
     stopped = server.stop(args.grace_s, args.drain_s).wait(args.grace_s + 0.5)
