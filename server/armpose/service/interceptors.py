@@ -64,14 +64,34 @@ def _wrap(handler: grpc.RpcMethodHandler, unary, stream) -> grpc.RpcMethodHandle
     return handler  # (no other kinds in armpose.v1)
 
 
-class CallLog(grpc.aio.ServerInterceptor):
-    """Log line, timing and error mapping for every ArmPose call."""
+class _Cached(grpc.aio.ServerInterceptor):
+    """An interceptor whose wrapped handler is built once per method: the handlers after
+    it (the service's own interceptors and the servicer) are the same for every call,
+    so the per-call cost is one dict lookup."""
+
+    def __init__(self) -> None:
+        self._handlers: dict[str, grpc.RpcMethodHandler] = {}
 
     async def intercept_service(self, continuation, details: grpc.HandlerCallDetails):
-        handler = await continuation(details)
-        if handler is None or not details.method.startswith(PREFIX):
-            return handler
-        name = details.method[len(PREFIX):]
+        method = details.method
+        if not method.startswith(PREFIX):
+            return await continuation(details)
+        handler = self._handlers.get(method)
+        if handler is None:
+            handler = await continuation(details)
+            if handler is None:
+                return None
+            handler = self._handlers[method] = self.wrap(handler, method[len(PREFIX):])
+        return handler
+
+    def wrap(self, handler: grpc.RpcMethodHandler, name: str) -> grpc.RpcMethodHandler:
+        raise NotImplementedError
+
+
+class CallLog(_Cached):
+    """Log line, timing and error mapping for every ArmPose call."""
+
+    def wrap(self, handler: grpc.RpcMethodHandler, name: str) -> grpc.RpcMethodHandler:
 
         def unary(behavior):
             async def run(request, context):
@@ -122,11 +142,12 @@ async def _fail(call: Call, context: grpc.aio.ServicerContext, exc: BaseExceptio
 SLOTS = {"TrackSequence": "max_streams", "SolveBatch": "max_batch_calls", "CheckMotion": "max_batch_calls"}
 
 
-class ConcurrencyLimit(grpc.aio.ServerInterceptor):
+class ConcurrencyLimit(_Cached):
     """At most ``limits.<slot>`` calls per slot at once (see :data:`SLOTS`; other ArmPose
     methods share ``max_unary_calls``). Counts live on the server's event loop: no lock."""
 
     def __init__(self, limits) -> None:
+        super().__init__()
         self.maximum = {slot: getattr(limits, slot) for slot in ("max_streams", "max_batch_calls",
                                                                  "max_unary_calls")}
         self.running = dict.fromkeys(self.maximum, 0)
@@ -136,11 +157,8 @@ class ConcurrencyLimit(grpc.aio.ServerInterceptor):
             raise ResourceLimitError(slot, self.running[slot] + 1, self.maximum[slot], "try again later")
         self.running[slot] += 1
 
-    async def intercept_service(self, continuation, details: grpc.HandlerCallDetails):
-        handler = await continuation(details)
-        if handler is None or not details.method.startswith(PREFIX):
-            return handler
-        slot = SLOTS.get(details.method[len(PREFIX):], "max_unary_calls")
+    def wrap(self, handler: grpc.RpcMethodHandler, name: str) -> grpc.RpcMethodHandler:
+        slot = SLOTS.get(name, "max_unary_calls")
 
         def unary(behavior):
             async def run(request, context):

@@ -57,7 +57,7 @@ class Cancelled(Exception):
 def to_status(exc: BaseException) -> tuple[grpc.StatusCode, status_pb2.Status]:
     """The gRPC code and the google.rpc.Status (with details) for an exception."""
     if isinstance(exc, InvalidInputError):
-        return _bad_request(exc.path, exc.reason, str(exc))
+        return _bad_request(exc.path, exc.reason, str(exc) if exc.path else exc.reason)
     if isinstance(exc, (ModelFileError, CalibrationFileError)):
         return _bad_request(exc.field, exc.reason, str(exc))
     if isinstance(exc, ResourceLimitError):

@@ -17,6 +17,7 @@ with the same content, so any protobuf parser reads it as that message.
 
 from __future__ import annotations
 
+import itertools
 import math
 import operator
 import struct
@@ -250,7 +251,8 @@ class _Layout:
         """The fields' wire bytes (no tag/length of the message itself)."""
         scalars = self._default(values)
         omit = tuple(map(_ZERO.__eq__, scalars))
-        if True in omit:  # -0.0 == 0.0, but protobuf writes it (its sign bit is set)
+        # -0.0 == 0.0, but protobuf writes it (its sign bit is set): rare, checked on the zeros only
+        if True in omit and any(math.copysign(1.0, z) < 0 for z in itertools.compress(scalars, omit)):
             omit = tuple(o and math.copysign(1.0, v) > 0 for o, v in zip(omit, scalars))
         entry = self._cache.get(omit) or self._build(omit)
         return entry[0].pack(*entry[1](entry[2] + tuple(values)))
