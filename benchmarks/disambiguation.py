@@ -69,8 +69,8 @@ def run(sequences: int, frames: int, seed: int, fps: float, sigmas=SIGMAS) -> di
 
 def speed(sequences: int, frames: int, seed: int, fps: float, repeats: int = 5, sigma: float = 2.0) -> dict:
     """Median frames/s of the solver (without / with covariances) and of the decoders."""
-    from armpose.batch import solve_batch
-    from armpose.inputs import SolveOptions
+    from armpose.solver.batch import solve_batch
+    from armpose.solver.inputs import SolveOptions
     from armpose.sequence import OnlineDecoder
     from armpose.synthetic import add_noise, gesture_sequence, random_scene
 

@@ -29,7 +29,6 @@ from concurrent import futures
 import grpc
 import numpy as np
 
-import armpose.batch
 from armpose import ArmPose, Frame, Shoulder, SolveOptions, SolveRequest
 from armpose.model.spec import load_model
 from armpose.runtime import tune_allocator
@@ -66,7 +65,7 @@ def _median_seconds(fn, repeats: int) -> float:
 
 
 def _solver_name() -> str:
-    return "numba kernel (armpose.kernel)" if hasattr(armpose.batch, "kernel") else "numpy (armpose.batch)"
+    return "numba kernel (armpose.solver.kernel)"
 
 
 # --- servers ----------------------------------------------------------------------------

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from armpose.posture import joint_angles
+from armpose.solver.posture import joint_angles
 
 LAT, UP, POST = np.eye(3)
 MED, DOWN, ANT = -LAT, -UP, -POST

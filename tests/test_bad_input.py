@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from armpose import ArmPose, Camera, InvalidInputError, SolveOptions
-from armpose.flags import FrameStatus
-from armpose.inputs import BatchInput
+from armpose.solver.flags import FrameStatus
+from armpose.solver.inputs import BatchInput
 from armpose.io_json import loads_request
 
 SOLVER = ArmPose()

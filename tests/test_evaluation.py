@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from armpose.batch import solve_batch
+from armpose.solver.batch import solve_batch
 from armpose.cli import main
 from armpose.evaluation import compare, robustness
 from armpose.evaluation.metrics import fit_line, nearest_slot, take_slot

@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from armpose.batch import solve_batch
+from armpose.solver.batch import solve_batch
 from armpose.evaluation.baseline import load_iterative_baseline
 from armpose.evaluation.metrics import nearest_slot, take_slot
 from armpose.model.spec import load_model

@@ -7,11 +7,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from armpose.batch import solve_batch
+from armpose.solver.batch import solve_batch
 from armpose.camera import Camera
 from armpose.errors import InvalidInputError
-from armpose.flags import CandidateFlag, FrameStatus
-from armpose.inputs import BatchInput, SolveOptions
+from armpose.solver.flags import CandidateFlag, FrameStatus
+from armpose.solver.inputs import BatchInput, SolveOptions
 from armpose.sequence import OnlineDecoder, decode
 from armpose.sequence.evaluation import gesture_recording, score, solve_sequence, wrong_runs
 from armpose.synthetic import Scene, minimum_jerk, yaw_rotation

@@ -14,7 +14,7 @@ from armpose.model.spec import ArmModelSpec
 from armpose.sequence import Decision, OnlineDecoder, decode, kalman
 from armpose.sequence.costs import DecoderWeights, FrameCandidates, MotionCost, frames_with_candidates
 from armpose.sequence.evaluation import gesture_recording
-from armpose.solution import BatchSolution
+from armpose.solver.solution import BatchSolution
 
 INF = np.inf
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from armpose import ArmPose, Frame, Shoulder, SolveOptions, SolveRequest
-from armpose.solution import SLOTS
+from armpose.solver.solution import SLOTS
 from helpers import assert_close
 from test_service_support import client, client_camera, scene_data, server_port  # noqa: F401 - fixtures
 
@@ -264,9 +264,9 @@ def test_check_motion_equals_library(client, scene_data, spec):
     np.testing.assert_array_equal(got.velocity_violation, ref.velocity_violation)
     np.testing.assert_array_equal(got.singular, ref.singular)
     assert len(got.violations) == len(ref.violations)
-    points = client.check_motion(t, elbow_in_torso_m=scene_data["scene"].torso_from_camera().dot(
+    points = client.check_motion(t, elbow_in_torso_m=scene_data["scene"].R_torso_camera().dot(
         (scene_data["elbow"] - scene_data["scene"].shoulder_in_camera_m).T).T,
-        wrist_in_torso_m=scene_data["scene"].torso_from_camera().dot(
+        wrist_in_torso_m=scene_data["scene"].R_torso_camera().dot(
         (scene_data["wrist"] - scene_data["scene"].shoulder_in_camera_m).T).T,
         upper_arm_m=scene_data["scene"].upper_arm_m, forearm_m=scene_data["scene"].forearm_m)
     assert points.velocity_rad_s.shape == (len(t), 4)

@@ -7,11 +7,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from armpose import ArmPose, Camera, SolveOptions
-from armpose.flags import CandidateFlag as F
-from armpose.inputs import BatchInput
+from armpose.solver.flags import CandidateFlag as F
+from armpose.solver.inputs import BatchInput
 from armpose.model.dh import elbow_wrist_in_base
-from armpose.posture import joint_angles
-from armpose.reference import solve_frame
+from armpose.solver.posture import joint_angles
+from oracle.reference import solve_frame
 from armpose.synthetic import Scene, random_postures, yaw_rotation
 from helpers import assert_close
 
@@ -66,7 +66,7 @@ def test_fk_of_ik_is_the_point(scene, seed):
     valid = sol.valid
     rebuilt_e, rebuilt_w = elbow_wrist_in_base(SPEC, sol.joint_angles_rad, inp.upper_arm_m[:, None],
                                                inp.forearm_m[:, None])
-    arm = scene.torso_from_camera()
+    arm = scene.R_torso_camera()
     mirror = np.array([1.0, 1.0, -1.0]) if scene.side == "left" else np.ones(3)
     torso_e = rebuilt_e @ SPEC.R_torso_base.T * mirror
     torso_w = rebuilt_w @ SPEC.R_torso_base.T * mirror
@@ -132,8 +132,8 @@ def test_batch_input_is_validated_per_frame():
 
 def test_chunked_threaded_batch_equals_one_chunk():
     """Batches larger than a chunk run on threads; the answer is the same, errors keep their index."""
-    import armpose.batch as batch
-    from armpose.batch import CHUNK_FRAMES, solve_batch
+    import armpose.solver.batch as batch
+    from armpose.solver.batch import CHUNK_FRAMES, solve_batch
 
     scene = Scene(Camera(1400, 1400, 960, 540), np.array([-0.2, -0.3, 2.5]), yaw_rotation(0.2), 0.3, 0.27)
     n = 2 * CHUNK_FRAMES + 17

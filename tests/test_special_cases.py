@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from armpose import ArmPose, Camera, SolveOptions
-from armpose.flags import CandidateFlag as F
-from armpose.flags import FrameStatus
-from armpose.inputs import BatchInput, shoulder_from_depth
+from armpose.solver.flags import CandidateFlag as F
+from armpose.solver.flags import FrameStatus
+from armpose.solver.inputs import BatchInput, shoulder_from_depth
 from armpose.synthetic import Scene, random_postures, yaw_rotation
 from helpers import assert_close
 
@@ -106,7 +106,7 @@ def test_kept_wrist_misses_are_flagged_implausible_and_ranked_last():
     """With ``keep_wrist_misses`` the slots the paper drops come back, flagged, implausible,
     after every other candidate, finite, with finite covariances; the other slots and the
     default (dropping) solve are unchanged; the Pinocchio reference agrees."""
-    from armpose.reference import solve_frame
+    from oracle.reference import solve_frame
 
     scene = Scene(CAM, SHOULDER, yaw_rotation(0.0), L1, L2)
     q = random_postures(np.random.default_rng(2), SPEC, 400)

@@ -7,11 +7,13 @@ import numpy as np
 import pytest
 
 from armpose import ArmPose
-from armpose.batch import solve_batch
+from armpose.solver.batch import solve_batch
 from armpose.camera import Camera
-from armpose.inputs import SolveOptions
+from armpose.solver.inputs import SolveOptions
 from armpose.synthetic import Scene, add_noise, yaw_rotation
-from armpose.uncertainty import point_jacobians, propagate
+from armpose.solver.uncertainty import covariance, propagate
+from armpose.solver.uncertainty import point_jacobians as analytic_point_jacobians
+from oracle.finite_differences import point_jacobians
 
 CHI2_95 = {2: 5.991, 3: 7.815}
 
@@ -35,9 +37,9 @@ def test_shapes_symmetry_and_rank(spec):
     _, _, epx, wpx = posture_pixels(spec, sc, Q_CLEAR)
     inp = sc.batch_input(np.repeat(epx, 3, 0), np.repeat(wpx, 3, 0))
     opts = SolveOptions(pixel_sigma_px=1.0)
-    ce, cw = propagate(spec, inp, opts)
-    assert ce.shape == cw.shape == (3, 4, 3, 3)
     sol = solve_batch(spec, inp, opts)
+    ce, cw = propagate(spec, inp, opts, sol)
+    assert ce.shape == cw.shape == (3, 4, 3, 3)
     k = int(sol.order[0, 0])
     np.testing.assert_allclose(ce[0, k], ce[0, k].T, atol=1e-18)
     ev_e, ev_w = np.linalg.eigvalsh(ce[0, k]), np.linalg.eigvalsh(cw[0, k])
@@ -122,7 +124,6 @@ def random_frames(spec, seed, n=200, sigma=2.0):
 
 @pytest.mark.parametrize("seed", [11, 12, 13])
 def test_analytic_jacobian_matches_finite_differences(spec, seed):
-    from armpose.uncertainty import analytic_point_jacobians
     _, inp = random_frames(spec, seed)
     opts = SolveOptions(pixel_sigma_px=2.0)
     sol = solve_batch(spec, inp, opts)
@@ -137,7 +138,7 @@ def test_analytic_jacobian_matches_finite_differences(spec, seed):
         assert np.all(g[~sol.valid] == 0)
     # and the covariances of solve_batch(covariance=True) are the analytic ones
     full = solve_batch(spec, inp, SolveOptions(pixel_sigma_px=2.0, covariance=True))
-    ce, cw = propagate(spec, inp, opts, sol, method="fd", step_px=1e-4)
+    ce, cw = (covariance(j, opts.pixel_sigma_px) for j in ref)
     for a, b in ((full.elbow_covariance_m2, ce), (full.wrist_covariance_m2, cw)):
         rel = np.linalg.norm(a - b, axis=(-2, -1)) / np.maximum(np.linalg.norm(b, axis=(-2, -1)), 1e-300)
         assert rel[clear].max() < 2e-6
@@ -147,7 +148,6 @@ def test_analytic_jacobian_with_distortion(spec):
     """A distorted camera: the ray's derivative is numerical (cv2.undistortPoints), the rest analytic."""
     from dataclasses import replace as dc_replace
 
-    from armpose.uncertainty import analytic_point_jacobians
     sc, _ = random_frames(spec, 21, n=1)
     cam = Camera(fx_px=1400, fy_px=1380, cx_px=960, cy_px=540, width_px=1920, height_px=1080, skew_px=2.0,
                  distortion=(-0.2, 0.05, 0.001, -0.001, 0.0))
@@ -171,8 +171,7 @@ def test_analytic_jacobian_with_distortion(spec):
 def test_double_root_gives_a_finite_flagged_covariance(spec):
     """An elbow ray exactly tangent to the upper-arm sphere: the derivative is infinite; the
     analytic method returns the reference's finite secant there (never NaN), flagged."""
-    from armpose.flags import CandidateFlag
-    from armpose.uncertainty import analytic_point_jacobians
+    from armpose.solver.flags import CandidateFlag
     sc = scene()
     s = sc.shoulder_in_camera_m
     r = sc.upper_arm_m
@@ -196,12 +195,6 @@ def test_double_root_gives_a_finite_flagged_covariance(spec):
     assert np.all(np.isfinite(ce)) and np.all(np.isfinite(cw))
     # far larger than away from tangency (depth is undetermined there)
     _, _, epx, wpx = posture_pixels(spec, sc, Q_CLEAR)
-    clear_e, _ = propagate(spec, sc.batch_input(epx, wpx), opts)
+    clear_inp = sc.batch_input(epx, wpx)
+    clear_e, _ = propagate(spec, clear_inp, opts, solve_batch(spec, clear_inp, opts))
     assert np.trace(ce[0, slots[0]]) > 100 * np.trace(clear_e[0, 0])
-
-
-def test_propagate_rejects_unknown_method(spec):
-    sc = scene()
-    _, _, epx, wpx = posture_pixels(spec, sc, Q_CLEAR)
-    with pytest.raises(ValueError):
-        propagate(spec, sc.batch_input(epx, wpx), method="magic")

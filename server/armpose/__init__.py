@@ -4,11 +4,11 @@ solver + a Denavit–Hartenberg arm model in Pinocchio). See README.md for the A
 from armpose.api import ArmPose
 from armpose.camera import Camera
 from armpose.errors import ArmPoseError, CalibrationFileError, InvalidInputError, ModelFileError
-from armpose.flags import CandidateFlag, FrameStatus
-from armpose.inputs import BatchInput, SolveOptions
+from armpose.solver.flags import CandidateFlag, FrameStatus
+from armpose.solver.inputs import BatchInput, SolveOptions
 from armpose.model.spec import ArmModelSpec, load_model
 from armpose.request import Frame, Shoulder, SolveRequest
-from armpose.solution import BatchSolution, Candidate, FrameSolution
+from armpose.solver.solution import BatchSolution, Candidate, FrameSolution
 
 __all__ = [
     "ArmPose", "ArmModelSpec", "ArmPoseError", "BatchInput", "BatchSolution", "CalibrationFileError",

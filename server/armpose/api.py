@@ -18,14 +18,13 @@ from pathlib import Path
 
 import numpy as np
 
-from armpose.batch import solve_batch
+from armpose.solver.batch import solve_batch
 from armpose.errors import InvalidInputError
-from armpose.flags import FrameStatus
-from armpose.inputs import BatchInput, SolveOptions
+from armpose.solver.inputs import BatchInput, SolveOptions
 from armpose.model.kinematics import ArmModel
 from armpose.model.spec import ArmModelSpec, load_model
 from armpose.request import SolveRequest
-from armpose.solution import BatchSolution, FrameSolution
+from armpose.solver.solution import BatchSolution, FrameSolution
 
 
 class ArmPose:
@@ -50,12 +49,7 @@ class ArmPose:
         """Solve every frame of a request; bad frames are in ``errors``, others answered."""
         inp, conversion_errors = request.to_batch(self.spec)
         solution = self.solve_arrays(inp, request.options)
-        if conversion_errors:
-            first = {e.frame: e for e in conversion_errors}
-            merged = {e.frame: e for e in solution.errors}
-            merged.update(first)
-            solution.errors = [merged[i] for i in sorted(merged)]
-            solution.status[[e.frame for e in conversion_errors]] = FrameStatus.INVALID_INPUT
+        solution.merge_errors(conversion_errors)
         return solution
 
     def solve(self, request: SolveRequest) -> list[FrameSolution]:

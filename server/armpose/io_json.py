@@ -14,9 +14,9 @@ import numpy as np
 
 from armpose.camera import Camera
 from armpose.errors import InvalidInputError
-from armpose.inputs import SolveOptions
+from armpose.solver.inputs import SolveOptions
 from armpose.request import Frame, Shoulder, SolveRequest
-from armpose.solution import Candidate, FrameSolution
+from armpose.solver.solution import Candidate, FrameSolution
 
 
 def loads_request(text: str) -> SolveRequest:

@@ -3,8 +3,8 @@ model's per-joint limits, and singular frames (SPEC §9).
 
 From joint angles ``q`` (T, 4): finite differences of the unwrapped angles. From 3D
 points (elbow and wrist in the torso frame, origin at the shoulder): the inverse model
-gives ``q`` (:func:`armpose.inverse.joint_values`, the branch kept continuous from the
-best-ranked one at frame 0), and with ``J`` the stacked (6, 4) linear Jacobians of the
+gives ``q`` (:func:`armpose.solver.posture.joint_angles`, the branch kept continuous from
+the best-ranked one at frame 0), and with ``J`` the stacked (6, 4) linear Jacobians of the
 elbow and wrist frames from Pinocchio (torso axes)
 
     ``q̇ = J⁺ ẋ``,   ``q̈ = J⁺ (ẍ − J̇ q̇)``  (``J̇ q̇`` from Pinocchio's classical acceleration),
@@ -29,11 +29,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from armpose.errors import InvalidInputError
-from armpose.inputs import shaped_array
-from armpose.inverse import joint_values
-from armpose.posture import joint_angles
 from armpose.model.kinematics import ArmModel
 from armpose.model.spec import ArmModelSpec
+from armpose.solver.inputs import shaped_array
+from armpose.solver.posture import joint_angles
 from armpose.sequence.joint_space import unwrap_branches
 
 KINDS = ("velocity", "acceleration")
@@ -137,21 +136,17 @@ def _checked(value, name: str, shape: tuple) -> np.ndarray:
     return arr
 
 
-def _joint_from_points(spec: ArmModelSpec, elbow: np.ndarray, wrist: np.ndarray, l1: float, l2: float) -> np.ndarray:
+def _joint_from_points(spec: ArmModelSpec, elbow: np.ndarray, wrist: np.ndarray) -> np.ndarray:
     """Continuous joint trajectory (T, 4) [rad] from torso-frame points (T, 3)."""
-    base_from_torso = spec.R_torso_base.T
-    upper = elbow @ base_from_torso.T
-    fore = (wrist - elbow) @ base_from_torso.T
-    nu, nf = np.linalg.norm(upper, axis=1), np.linalg.norm(fore, axis=1)
-    for name, norm in (("elbow_in_torso_m", nu), ("wrist_in_torso_m", nf)):
+    for name, norm in (("elbow_in_torso_m", np.linalg.norm(elbow, axis=1)),
+                       ("wrist_in_torso_m", np.linalg.norm(wrist - elbow, axis=1))):
         bad = np.flatnonzero(norm < 1e-9)
         if bad.size:
             raise InvalidInputError(name, "segment has zero length", frame=int(bad[0]))
-    inv = joint_values(upper / nu[:, None], fore / nf[:, None], spec.theta_offset_rad, spec.lower_rad, spec.upper_rad)
     # Frame 0 takes the branch the ranking would (within or nearest the limits, then the
     # most comfortable); later frames follow it continuously.
-    first = int(joint_angles(spec, elbow[:1], wrist[:1]).ik_branch[0])
-    q = inv.branch(np.full(elbow.shape[0], first))
+    angles = joint_angles(spec, elbow, wrist)
+    q = angles.branches[:, int(angles.ik_branch[0])]
     return unwrap_branches(q, spec.theta_offset_rad)
 
 
@@ -200,7 +195,7 @@ def check_motion(spec: ArmModelSpec, timestamps_s, q=None, elbow_in_torso_m=None
         wrist = _checked(wrist_in_torso_m, "wrist_in_torso_m", (n, 3))
         l1 = float(upper_arm_m) if upper_arm_m is not None else float(np.median(np.linalg.norm(elbow, axis=1)))
         l2 = float(forearm_m) if forearm_m is not None else float(np.median(np.linalg.norm(wrist - elbow, axis=1)))
-        q_traj = _joint_from_points(spec, elbow, wrist, l1, l2)
+        q_traj = _joint_from_points(spec, elbow, wrist)
         x = smooth(np.hstack([elbow, wrist]), smoothing_window)
         x_dot, x_ddot = first_derivative(x, t), second_derivative(x, t)
     else:

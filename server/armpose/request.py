@@ -14,7 +14,8 @@ import numpy as np
 
 from armpose.camera import Camera
 from armpose.errors import InvalidInputError
-from armpose.inputs import BatchInput, SolveOptions, shoulder_from_depth
+from armpose.solver.frames import FACING_CAMERA
+from armpose.solver.inputs import BatchInput, SolveOptions, check_rotation, shoulder_from_depth
 from armpose.model.spec import ArmModelSpec
 
 SHOULDER_MODES = ("position", "depth", "scale_free")
@@ -107,8 +108,8 @@ class SolveRequest:
         elbow, wrist = np.zeros((n, 2)), np.zeros((n, 2))
         l1 = np.full(n, self.upper_arm_m if self.upper_arm_m is not None else spec.upper_arm_m, float)
         l2 = np.full(n, self.forearm_m if self.forearm_m is not None else spec.forearm_m, float)
-        base_rot = np.eye(3) * np.array([-1.0, -1.0, 1.0]) if self.R_camera_body is None \
-            else _matrix(self.R_camera_body, "R_camera_body")
+        base_rot = FACING_CAMERA if self.R_camera_body is None else check_rotation(self.R_camera_body,
+                                                                                    "R_camera_body")
         rot = np.repeat(base_rot[None], n, axis=0)
         conf = np.ones((n, 2))
         errors: list[InvalidInputError] = []
@@ -123,7 +124,7 @@ class SolveRequest:
                 if frame.forearm_m is not None:
                     l2[i] = float(frame.forearm_m)
                 if frame.R_camera_body is not None:
-                    rot[i] = _matrix(frame.R_camera_body, "R_camera_body")
+                    rot[i] = check_rotation(frame.R_camera_body, "R_camera_body")
             except InvalidInputError as exc:
                 errors.append(InvalidInputError(exc.field, exc.reason, frame=i))
                 shoulder[i] = np.nan  # makes the solver's own validation reject the frame
@@ -143,16 +144,4 @@ def _vector(value, size: int, name: str) -> np.ndarray:
         raise InvalidInputError(name, f"must be {size} numbers, got {arr.size}")
     if not np.all(np.isfinite(arr)):
         raise InvalidInputError(name, "must be finite (got NaN or inf)")
-    return arr
-
-
-def _matrix(value, name: str) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float).reshape(3, 3)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(name, f"must be a 3x3 rotation (9 numbers, row-major): {exc}") from exc
-    if not np.all(np.isfinite(arr)):
-        raise InvalidInputError(name, "must be finite")
-    if np.abs(arr.T @ arr - np.eye(3)).max() > 1e-6 or np.linalg.det(arr) < 0:
-        raise InvalidInputError(name, "must be a proper rotation matrix (RᵀR = I, det = +1)")
     return arr

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armpose.batch import LEFT_ARM_FROM_BODY, MIRROR_LATERAL
 from armpose.camera import Camera
-from armpose.inputs import BatchInput
+from armpose.solver import frames
+from armpose.solver.inputs import BatchInput
 from armpose.model.dh import elbow_wrist_in_base
 from armpose.model.spec import ArmModelSpec
 
@@ -42,17 +42,13 @@ class Scene:
     def points_in_camera(self, spec: ArmModelSpec, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """True elbow and wrist (..., 3) in the camera frame for joint vectors q (..., 4) [m]."""
         elbow_base, wrist_base = elbow_wrist_in_base(spec, q, self.upper_arm_m, self.forearm_m)
-        cam_from_base = self.R_camera_body @ self._mirror() @ spec.R_torso_base
-        return (elbow_base @ cam_from_base.T + self.shoulder_in_camera_m,
-                wrist_base @ cam_from_base.T + self.shoulder_in_camera_m)
+        R_camera_base = frames.R_camera_base(self.R_camera_body, self.side, spec.R_torso_base)
+        return (elbow_base @ R_camera_base.T + self.shoulder_in_camera_m,
+                wrist_base @ R_camera_base.T + self.shoulder_in_camera_m)
 
-    def _mirror(self) -> np.ndarray:
-        return MIRROR_LATERAL if self.side == "left" else np.eye(3)
-
-    def torso_from_camera(self) -> np.ndarray:
-        """(3, 3) rotation from camera axes to the arm's torso axes."""
-        body_from_camera = self.R_camera_body.T
-        return LEFT_ARM_FROM_BODY @ body_from_camera if self.side == "left" else body_from_camera
+    def R_torso_camera(self) -> np.ndarray:
+        """(3, 3) camera axes in the arm's torso axes."""
+        return frames.R_torso_camera(self.R_camera_body, self.side)
 
     def batch_input(self, elbow_px: np.ndarray, wrist_px: np.ndarray, upper_arm_m: float | None = None,
                     forearm_m: float | None = None) -> BatchInput:

@@ -15,4 +15,4 @@ Points3D = NDArray[np.float64]  # (N, 3) metres
 Rays = NDArray[np.float64]  # (N, 3) ray directions with z = 1 (camera frame)
 Rotations = NDArray[np.float64]  # (N, 3, 3) or (3, 3)
 JointAngles = NDArray[np.float64]  # (..., 4) radians
-Flags = NDArray[np.uint32]  # (N, K) bit field, see armpose.flags
+Flags = NDArray[np.uint32]  # (N, K) bit field, see armpose.solver.flags

@@ -3,7 +3,7 @@
 Per sequence (``synthetic.random_scene`` + ``synthetic.gesture_sequence``) and per
 Gaussian pixel noise σ, the same noisy elbow and wrist pixels go to:
 
-- ``ArmPose single-frame``: :func:`armpose.batch.solve_batch` over the whole sequence
+- ``ArmPose single-frame``: :func:`armpose.solver.batch.solve_batch` over the whole sequence
   (vectorised), best-ranked candidate of each frame;
 - ``ArmPose 1 frame/call``: the same answers, timed with one ``solve_batch`` call per
   frame (what a streaming caller pays);
@@ -28,10 +28,10 @@ from pathlib import Path
 
 import numpy as np
 
-from armpose.batch import solve_batch
+from armpose.solver.batch import solve_batch
 from armpose.evaluation.baseline import load_iterative_baseline
 from armpose.evaluation.metrics import error_summary, nearest_slot, take_slot
-from armpose.inputs import SolveOptions
+from armpose.solver.inputs import SolveOptions
 from armpose.model.spec import ArmModelSpec
 from armpose.synthetic import add_noise, gesture_sequence, random_scene
 

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armpose.solution import BatchSolution
+from armpose.solver.solution import BatchSolution
 
 
 def nearest_slot(solution: BatchSolution, elbow_m: np.ndarray, wrist_m: np.ndarray) -> np.ndarray:

@@ -23,10 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
-from armpose.batch import solve_batch
+from armpose.solver.batch import solve_batch
 from armpose.camera import Camera
-from armpose.flags import CandidateFlag
-from armpose.inputs import SolveOptions
+from armpose.solver.flags import CandidateFlag
+from armpose.solver.inputs import SolveOptions
 from armpose.evaluation.metrics import LineFit, fit_line, nearest_slot, take_slot
 from armpose.model.spec import ArmModelSpec
 from armpose.synthetic import Scene, add_noise, random_postures, yaw_rotation

@@ -7,7 +7,6 @@ link is the arm's ``torso`` frame (x lateral, y up, z = x × y), ``base`` is DH 
 
 from __future__ import annotations
 
-import math
 import threading
 
 import numpy as np
@@ -15,13 +14,7 @@ import pinocchio as pin
 
 from armpose.model.spec import ArmModelSpec
 from armpose.model.urdf import BASE_FRAME, ELBOW_FRAME, WRIST_FRAME, generate_urdf
-
-TWO_PI = 2.0 * math.pi
-
-
-def wrap_into_limits(q: np.ndarray, lower: np.ndarray) -> np.ndarray:
-    """Represent angles modulo 2π in ``[lower, lower + 2π)`` [rad], any shape (..., 4)."""
-    return np.mod(q - lower, TWO_PI) + lower
+from armpose.solver.angles import limit_distances, wrap_angles
 
 
 class PinocchioArm:
@@ -88,9 +81,7 @@ class PinocchioArm:
 
     def limit_distance(self, q: np.ndarray) -> np.ndarray:
         """(4,) how far each joint is outside its position limits, modulo 2π [rad] (0 inside)."""
-        wrapped = wrap_into_limits(np.asarray(q, dtype=float), self.lower)
-        above = wrapped - self.upper
-        return np.where(above > 0.0, np.minimum(above, self.lower + TWO_PI - wrapped), 0.0)
+        return limit_distances(wrap_angles(np.asarray(q, dtype=float), self.lower), self.lower, self.upper)
 
     def within_limits(self, q: np.ndarray, margin_rad: float = 0.0) -> bool:
         """True when every joint is within its limits (modulo 2π) up to ``margin_rad``."""

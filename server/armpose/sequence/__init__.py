@@ -26,7 +26,7 @@ from armpose.sequence.costs import DecoderWeights, MotionCost, candidate_arrays,
 from armpose.sequence.greedy import greedy
 from armpose.sequence.online import Decision, OnlineDecoder
 from armpose.sequence.viterbi import Lattice
-from armpose.solution import BatchSolution
+from armpose.solver.solution import BatchSolution
 
 METHODS = ("single", "greedy", "viterbi")
 

@@ -3,7 +3,7 @@
 Every cost is dimensionless. For a path through the candidates ``s_0, s_1, …``:
 
 - unary: ``w_limit · limit + w_comfort · comfort + w_geometry · geometry`` (the solver's
-  cost parts, armpose.ranking);
+  cost parts, armpose.solver.ranking);
 - velocity, per consecutive pair (i, j), per joint, with ``q̇ = ω Δq / Δt``:
   ``q̇² / (v̄² / w_velocity + σ_q̇²)`` plus ``w_over · max(0, (|q̇| − 3 σ_q̇) / v̄ − 1)²``
   beyond the limit;
@@ -12,7 +12,7 @@ Every cost is dimensionless. For a path through the candidates ``s_0, s_1, …``
 
 ``σ_q̇``, ``σ_q̈`` are the standard deviations that keypoint noise alone gives the finite
 differences: each candidate's joint noise ``σ_q = √tr Σ_elbow / l1 + √tr Σ_wrist / l2``
-[rad] comes from its propagated covariance (:mod:`armpose.uncertainty`) when the solve
+[rad] comes from its propagated covariance (:mod:`armpose.solver.uncertainty`) when the solve
 was asked for it (``SolveOptions(covariance=True)``), else it is 0 and the terms are
 plain ratios to the limits. Without it, noise near ray tangency (where depth is poorly
 determined) reads as fast motion and misleads the decoder.
@@ -38,7 +38,7 @@ import numpy as np
 from armpose.model.spec import ArmModelSpec
 from armpose.sequence import kernels
 from armpose.sequence.joint_space import BRANCH_SIGNS, aligned_difference, observability, sum_last
-from armpose.solution import BatchSolution
+from armpose.solver.solution import BatchSolution
 
 
 @dataclass(frozen=True)

@@ -9,10 +9,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from armpose.batch import solve_batch
-from armpose.inputs import SolveOptions
+from armpose.solver.batch import solve_batch
+from armpose.solver.inputs import SolveOptions
 from armpose.model.spec import ArmModelSpec
-from armpose.solution import BatchSolution
+from armpose.solver.solution import BatchSolution
 from armpose.synthetic import Scene, add_noise, gesture_sequence, random_scene
 
 

@@ -1,6 +1,6 @@
 """Joint-space differences between candidates, modulo the inverse model's branches.
 
-The same elbow/wrist pair has four joint vectors (armpose.inverse, branches 0–3). The
+The same elbow/wrist pair has four joint vectors (armpose.solver.joints, branches 0–3). The
 chosen branch of a candidate can change from one frame to the next without the arm
 moving, so joint differences are taken between the *nearest* representations.
 
@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from armpose.inverse import angle_difference
+from armpose.solver.angles import angle_differences as angle_difference
 
 # Sign patterns of the four branch representations (per joint), see module docstring.
 BRANCH_SIGNS = np.array([[1, 1, 1, 1], [1, 1, 1, -1], [1, -1, 1, 1], [1, -1, 1, -1]], dtype=float)

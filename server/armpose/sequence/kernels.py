@@ -7,7 +7,7 @@ recursion) was bound by numpy's per-call overhead, ≈ 15 k frames/s.
 They do, operation for operation and in the same order, what the numpy code does
 (:meth:`~armpose.sequence.costs.MotionCost.steps` / ``accelerations`` / ``_cost``,
 :mod:`armpose.sequence.kalman`, :func:`armpose.sequence.joint_space.aligned_difference`,
-:func:`armpose.inverse.angle_difference`), so every value is the same bit for bit and the
+:func:`armpose.solver.angles.angle_difference`), so every value is the same bit for bit and the
 decoder's decisions cannot change. What makes that hold:
 
 - only IEEE-exact operations run here (+ − × ÷, sqrt, floor, abs, comparisons); numba
@@ -20,8 +20,8 @@ decoder's decisions cannot change. What makes that hold:
   :func:`step`);
 - sums over the four joints are ``((x0 + x1) + x2) + x3``, as numpy reduces a length-4
   axis; ``argmin`` is numpy's: the first minimum, or the first NaN;
-- constants are literals here, checked at import against the modules they copy (numba
-  freezes globals into the cached machine code and only notices changes of this file).
+- constants come from the modules that define them (numba freezes them into the cached
+  machine code; :mod:`armpose.jit` recompiles when any of those files changes).
 
 Layouts (all float64, C-contiguous): joint vectors ``q[frame, slot, joint]``; survivor
 filters ``x[5, joint, state]`` = (q, q̇, P00, P01, P11) with state ``4 a + b``.
@@ -33,42 +33,15 @@ import math
 
 import numpy as np
 
-from armpose import inverse
 from armpose.jit import jit
-from armpose.sequence import joint_space
+from armpose.sequence.joint_space import BRANCH_SHIFT, BRANCH_SIGNS
+from armpose.solver.angles import angle_difference
+from armpose.solver.numeric import minimum as _minimum
 
 INF = math.inf
-TWO_PI = 2.0 * math.pi
-INV_TWO_PI = 1.0 / TWO_PI
-# joint_space.BRANCH_SIGNS / BRANCH_SHIFT: the four IK-branch representations θ ↦ S θ + c.
-BRANCH_SIGNS = np.array([[1, 1, 1, 1], [1, 1, 1, -1], [1, -1, 1, 1], [1, -1, 1, -1]], dtype=float)
-BRANCH_SHIFT = np.array([[0, 0, 0, 0], [0, 0, 1, 0], [1, 0, 1, 0], [1, 0, 0, 0]], dtype=float) * math.pi
-
-
-def _check_constants() -> None:
-    """Raise if a copied constant no longer matches its source module."""
-    same = (TWO_PI == inverse.TWO_PI and INV_TWO_PI == inverse.INV_TWO_PI
-            and np.array_equal(BRANCH_SIGNS, joint_space.BRANCH_SIGNS)
-            and np.array_equal(BRANCH_SHIFT, joint_space.BRANCH_SHIFT))
-    if not same:
-        raise RuntimeError("armpose.sequence.kernels constants differ from armpose.inverse / joint_space: "
-                           "update kernels.py")
-
-
-_check_constants()
 
 
 _jit = jit(error_model="numpy")  # x / 0 gives ±inf or NaN, as in numpy
-
-
-@_jit
-def _wrap(d):
-    """``d`` wrapped into [−π, π) [rad], as :func:`armpose.inverse.angle_difference`."""
-    turns = d + math.pi
-    turns *= INV_TWO_PI
-    turns = np.floor(turns)          # a float (math.floor would return an int64)
-    turns *= TWO_PI
-    return d - turns
 
 
 @_jit
@@ -96,14 +69,6 @@ def _limit_cost(value, noise_var, prior_var, limit, over_weight):
 
 
 @_jit
-def _minimum(a, b):
-    """``np.minimum`` of two floats (a NaN wins)."""
-    if math.isnan(a) or math.isnan(b):
-        return a + b
-    return b if b < a else a
-
-
-@_jit
 def _aligned_step(q_to, q_from, weight, offset, diffs, out):
     """:func:`armpose.sequence.joint_space.aligned_difference` of two joint vectors (4,):
     writes the difference [rad] into ``out`` (4,) and returns the branch index used
@@ -113,7 +78,7 @@ def _aligned_step(q_to, q_from, weight, offset, diffs, out):
         n = 0.0
         for j in range(4):
             theta = q_to[j] + offset[j]
-            d = _wrap(BRANCH_SIGNS[e, j] * theta + BRANCH_SHIFT[e, j] - offset[j] - q_from[j])
+            d = angle_difference(BRANCH_SIGNS[e, j] * theta + BRANCH_SHIFT[e, j] - offset[j] - q_from[j], 0.0)
             diffs[e, j] = d
             wd = weight[j] * d
             n = wd * wd if j == 0 else n + wd * wd
@@ -259,7 +224,7 @@ def score_frame(k, dt, dt3, psd, x, q, offset, r, work):
                 theta = q[k, c, j] + offset[j]
                 eq = BRANCH_SIGNS[e, j] * theta + BRANCH_SHIFT[e, j] - offset[j]   # joint_space.equivalents
                 for p in range(ns):
-                    d[e, j, p] = _wrap(eq - x[0, j, p])
+                    d[e, j, p] = angle_difference(eq - x[0, j, p], 0.0)
         for e in range(4):
             for p in range(ns):
                 norm[p] = ((d[e, 0, p] * d[e, 0, p] + d[e, 1, p] * d[e, 1, p]) + d[e, 2, p] * d[e, 2, p]) \

@@ -10,7 +10,7 @@ import numpy as np
 from armpose.model.spec import ArmModelSpec
 from armpose.sequence.costs import DecoderWeights, MotionCost, candidate_arrays
 from armpose.sequence.viterbi import Lattice
-from armpose.solution import BatchSolution
+from armpose.solver.solution import BatchSolution
 
 
 @dataclass(frozen=True)

@@ -22,10 +22,10 @@ import numpy as np
 
 from armpose.camera import Camera
 from armpose.errors import InvalidInputError
-from armpose.flags import FrameStatus
-from armpose.inputs import FACING_CAMERA, SolveOptions
+from armpose.solver.flags import FrameStatus
+from armpose.solver.inputs import FACING_CAMERA, SolveOptions
 from armpose.request import Frame, Shoulder
-from armpose.solution import SLOTS, BatchSolution, Candidate
+from armpose.solver.solution import SLOTS, BatchSolution, Candidate
 from armpose_proto.v1 import armpose_service_pb2 as api_pb
 from armpose_proto.v1 import types_pb2 as pb
 
@@ -527,7 +527,7 @@ def frame_input(req, camera: Camera, side: str, upper_arm_m: float, forearm_m: f
     ``rotation`` is (3, 3) or None; every per-frame array is a view of one small array
     (or of the read-only rotation): one allocation instead of eight.
     """
-    from armpose.inputs import BatchInput, shoulder_from_depth
+    from armpose.solver.inputs import BatchInput, shoulder_from_depth
 
     for name in ("elbow", "wrist"):
         if not req.HasField(name):

@@ -17,13 +17,13 @@ import numpy as np
 
 from armpose.api import ArmPose
 from armpose.errors import InvalidInputError
-from armpose.inputs import BatchInput
+from armpose.solver.inputs import BatchInput
 from armpose.request import SolveRequest
 from armpose.service import convert as cv
 from armpose.service.calls import Call, stream, unary
 from armpose.service.status import ResourceLimitError, Unavailable
 from armpose.service.tracking import TrackSession
-from armpose.solution import BatchSolution
+from armpose.solver.solution import BatchSolution
 from armpose_proto.v1 import armpose_service_pb2 as api_pb
 from armpose_proto.v1 import armpose_service_pb2_grpc as api_grpc
 from armpose_proto.v1 import model_pb2

@@ -16,7 +16,7 @@ import numpy as np
 from armpose.errors import InvalidInputError
 from armpose.sequence import OnlineDecoder
 from armpose.service import convert as cv
-from armpose.solution import BatchSolution
+from armpose.solver.solution import BatchSolution
 from armpose_proto.v1 import armpose_service_pb2 as api_pb
 from armpose_proto.v1 import types_pb2 as pb
 

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+import operator
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from armpose.errors import InvalidInputError
-from armpose.flags import CandidateFlag, FrameStatus
+from armpose.solver.flags import CandidateFlag, FrameStatus
 
 ROOTS = ("near", "far")
+COST_PARTS = ("limit", "comfort", "geometry", "motion")  # BatchSolution.cost[..., j]
 SLOTS = 4  # slot k = 2 · elbow_root + wrist_root
 
 
@@ -24,7 +26,7 @@ class Candidate:
         elbow_in_torso_m, wrist_in_torso_m: (3,) the same in the arm's torso frame,
             origin at the shoulder [m].
         joint_angles_rad: (4,) q1..q4 [rad], wrapped into ``[lower, lower + 2π)``.
-        ik_branch: which of the four IK branches (armpose.inverse) gave these angles.
+        ik_branch: which of the four IK branches (armpose.solver.joints) gave these angles.
         limit_distance_rad: (4,) per joint, how far outside its limits [rad].
         flags: bit field of :class:`CandidateFlag`.
         elbow_miss_m, wrist_miss_m: how far the ray passes outside its sphere [m].
@@ -134,11 +136,26 @@ class BatchSolution:
             order=e((n, SLOTS), np.int8), count=e(n, np.int8),
         )
 
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """The per-slot arrays from ``status`` to ``count``, in field order (what
+        :func:`armpose.solver.kernel.solve_frames` writes)."""
+        return _kernel_arrays(self)
+
+    def merge_errors(self, errors: list[InvalidInputError]) -> None:
+        """Add ``errors`` of frames found bad before the solve (e.g. while converting a
+        request): they replace the solve's own error of the same frame and mark it
+        INVALID_INPUT."""
+        if not errors:
+            return
+        merged = {e.frame: e for e in self.errors}
+        merged.update({e.frame: e for e in errors})
+        self.errors = [merged[i] for i in sorted(merged)]
+        self.status[[e.frame for e in errors]] = FrameStatus.INVALID_INPUT
+
     def candidate(self, frame: int, slot: int) -> Candidate:
         """The candidate in ``slot`` of ``frame`` as a dataclass."""
         i, k = frame, slot
-        names = ("limit", "comfort", "geometry", "motion")
-        cost = {name: float(self.cost[i, k, j]) for j, name in enumerate(names)}
+        cost = {name: float(self.cost[i, k, j]) for j, name in enumerate(COST_PARTS)}
         cost["total"] = float(self.total_cost[i, k])
         cov = self.elbow_covariance_m2
         return Candidate(
@@ -170,3 +187,9 @@ class BatchSolution:
     def frames(self) -> list[FrameSolution]:
         """Every frame (slow path; for reports and tests)."""
         return [self.frame(i) for i in range(self.n)]
+
+
+KERNEL_FIELDS = ("status", "valid", "elbow_in_camera_m", "wrist_in_camera_m", "elbow_in_torso_m", "wrist_in_torso_m",
+                 "joint_angles_rad", "ik_branch", "limit_distance_rad", "flags", "elbow_miss_m", "wrist_miss_m",
+                 "elbow_incidence", "wrist_incidence", "cost", "total_cost", "plausible", "order", "count")
+_kernel_arrays = operator.attrgetter(*KERNEL_FIELDS)

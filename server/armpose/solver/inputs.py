@@ -14,11 +14,10 @@ import numpy as np
 
 from armpose.camera import Camera
 from armpose.errors import InvalidInputError
+from armpose.solver.frames import FACING_CAMERA
 
-# Body frame in the camera when nothing is given: upright, facing the camera (SPEC §2).
-# Columns are the body axes (x = the person's right, y = up, z = backwards) in camera axes.
-FACING_CAMERA = np.diag([-1.0, -1.0, 1.0])
 SIDES = ("right", "left")
+ROTATION_TOL = 1e-6  # max |RᵀR − I| of an accepted rotation matrix
 
 
 @dataclass(frozen=True)
@@ -43,7 +42,7 @@ class SolveOptions:
         min_confidence: keypoints below this confidence make the frame LOW_CONFIDENCE.
         weight_limit, weight_comfort, weight_geometry: weights of the cost parts.
         covariance: also propagate ``pixel_sigma_px`` to each candidate's 3D covariance
-            (armpose.uncertainty: analytic first order, less than one solve's time).
+            (armpose.solver.uncertainty: analytic first order, less than one solve's time).
     """
 
     pixel_sigma_px: float = 1.0
@@ -166,6 +165,16 @@ class BatchInput:
                      "R_camera_body", "elbow_confidence", "wrist_confidence")
         return replace(self, **{name: getattr(self, name)[start:stop] for name in per_frame})
 
+    def placeholders(self, skip: np.ndarray | None) -> tuple[np.ndarray, ...]:
+        """(shoulder, l1, l2, elbow_px, wrist_px) with harmless values in the frames that
+        ``skip`` (N,) bool marks (None: none), so that no computation meets NaN or zero there."""
+        arrays = (self.shoulder_in_camera_m, self.upper_arm_m, self.forearm_m, self.elbow_px, self.wrist_px)
+        if skip is None:
+            return arrays
+        shoulder, l1, l2, elbow_px, wrist_px = arrays
+        return (np.where(skip[:, None], np.array([0.0, 0.0, 1.0]), shoulder), np.where(skip, 0.5, l1),
+                np.where(skip, 0.5, l2), np.where(skip[:, None], 0.0, elbow_px), np.where(skip[:, None], 0.0, wrist_px))
+
     def validate(self) -> list[InvalidInputError]:
         """Check every frame; return one error per bad frame (first bad field), in order."""
         if self._clearly_valid():
@@ -189,15 +198,9 @@ class BatchInput:
             rot = self.R_camera_body
             # Usually every frame shares one rotation: check it once.
             shared = rot.shape[0] > 0 and bool(np.all(rot == rot[:1]))
-            unique = rot[:1] if shared else rot
-            finite = np.isfinite(unique).all(axis=(1, 2))
-            safe = np.where(finite[:, None, None], unique, np.eye(3))
-            ortho = np.abs(np.einsum("nji,njk->nik", safe, safe) - np.eye(3)).max(axis=(1, 2)) < 1e-6
-            proper = np.linalg.det(safe) > 0
-            expand = (lambda m: np.broadcast_to(m, rot.shape[:1])) if shared else (lambda m: m)  # noqa: E731
-            check(expand(~finite), "R_camera_body", "must be finite")
-            check(expand(~ortho), "R_camera_body", "must be a rotation matrix (RᵀR = I within 1e-6)")
-            check(expand(~proper), "R_camera_body", "must be a proper rotation (det = +1)")
+            problems = rotation_problems(rot[:1] if shared else rot)
+            for reason, mask in problems.items():
+                check(np.broadcast_to(mask, rot.shape[:1]) if shared else mask, "R_camera_body", reason)
             for name in ("elbow_confidence", "wrist_confidence"):
                 value = getattr(self, name)
                 check(~((value >= 0) & (value <= 1)), name, "must be in [0, 1]")
@@ -210,14 +213,37 @@ def _distinct(a: np.ndarray) -> np.ndarray:
     return a[:1] if a.ndim and a.shape[0] > 1 and a.strides[0] == 0 else a
 
 
+def rotation_problems(rot: np.ndarray) -> dict[str, np.ndarray]:
+    """Why each of the (K, 3, 3) matrices is not a proper rotation: reason -> (K,) mask
+    (the one rotation check of the product; a matrix fails at most one, in this order)."""
+    finite = np.isfinite(rot).all(axis=(1, 2))
+    safe = np.where(finite[:, None, None], rot, np.eye(3))
+    ortho = np.abs(np.einsum("nji,njk->nik", safe, safe) - np.eye(3)).max(axis=(1, 2)) < ROTATION_TOL
+    proper = np.linalg.det(safe) > 0
+    return {"must be finite": ~finite,
+            "must be a rotation matrix (RᵀR = I within 1e-6)": finite & ~ortho,
+            "must be a proper rotation (det = +1)": finite & ortho & ~proper}
+
+
+def check_rotation(value, name: str) -> np.ndarray:
+    """``value`` (3 × 3, or 9 numbers row-major) as a (3, 3) proper rotation; raises
+    :class:`InvalidInputError` naming ``name``."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(name, f"must be a 3x3 rotation (9 numbers, row-major): {exc}") from exc
+    arr = shaped_array(arr.reshape(3, 3) if arr.size == 9 else arr, name, (3, 3))
+    for reason, mask in rotation_problems(arr[None]).items():
+        if mask[0]:
+            raise InvalidInputError(name, reason)
+    return arr
+
+
 @functools.lru_cache(maxsize=256)
 def _proper_rotation(row_major: tuple[float, ...]) -> bool:
-    """True when the finite 3x3 ``row_major`` is a proper rotation (det > 0, RᵀR = I
-    within 1e-6). Cached: a stream or a client usually sends one rotation again and again."""
-    (a, b, c), (d, e, f), (g, h, i) = row_major[0:3], row_major[3:6], row_major[6:9]
-    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-    rot = np.array(row_major).reshape(3, 3)
-    return det > 0 and float(np.abs(rot.T @ rot - np.eye(3)).max()) < 1e-6
+    """True when the finite 3x3 ``row_major`` is a proper rotation (:func:`rotation_problems`).
+    Cached: a stream or a client usually sends one rotation again and again."""
+    return not any(mask[0] for mask in rotation_problems(np.array(row_major).reshape(1, 3, 3)).values())
 
 
 def shoulder_from_depth(camera: Camera, shoulder_px, depth_m) -> np.ndarray:
