@@ -1,4 +1,4 @@
-"""The iterative LM baseline (benchmarks/iterative_baseline.py): convergence and Jacobians."""
+"""The iterative LM baseline (armpose.evaluation.iterative): convergence and Jacobians."""
 
 from __future__ import annotations
 
@@ -8,12 +8,11 @@ import numpy as np
 import pytest
 
 from armpose.solver.batch import solve_batch
-from armpose.evaluation.baseline import load_iterative_baseline
+from armpose.evaluation import iterative as baseline
 from armpose.evaluation.metrics import nearest_slot, take_slot
 from armpose.model.spec import load_model
 from armpose.synthetic import random_postures, random_scene
 
-baseline = load_iterative_baseline()
 
 
 @pytest.fixture(scope="module")

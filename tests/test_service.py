@@ -274,7 +274,7 @@ def test_check_motion_equals_library(client, scene_data, spec):
 
 def test_client_cli_and_demo(server_port, capsys):
     from armpose.cli import main
-    from armpose.demo import run_demo
+    from armpose.cli.demo import run_demo
 
     assert main(["client", "--target", f"127.0.0.1:{server_port}", "health"]) == 0
     assert '"SERVING"' in capsys.readouterr().out

@@ -2,7 +2,7 @@
 iterative-fitting baseline, with the results page ``docs/RESULTS.md``.
 
 Modules: :mod:`.metrics` (errors, branches, line fits), :mod:`.robustness` (fig. 7),
-:mod:`.compare` (side by side on seeded sequences), :mod:`.baseline` (loads
-``benchmarks/iterative_baseline.py`` by path), :mod:`.plotting` (matplotlib, Agg),
+:mod:`.compare` (side by side on seeded sequences), :mod:`.iterative` (the
+Levenberg–Marquardt baseline), :mod:`.plotting` (matplotlib, Agg),
 :mod:`.report` (the results page), :mod:`.machine` (what the numbers ran on).
 """

@@ -9,7 +9,7 @@ Gaussian pixel noise σ, the same noisy elbow and wrist pixels go to:
   frame (what a streaming caller pays);
 - ``ArmPose viterbi`` / ``ArmPose greedy``: ``armpose.sequence.decode`` when that module
   is importable (solve + decode timed together);
-- ``iterative LM``: ``benchmarks/iterative_baseline.py`` (warm start, comfort and random
+- ``iterative LM``: ``armpose.evaluation.iterative`` (warm start, comfort and random
   starts, see its docstring), frame after frame.
 
 Metrics: elbow and wrist 3D error against the truth [mm] (mean, 95th percentile);
@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from armpose.solver.batch import solve_batch
-from armpose.evaluation.baseline import load_iterative_baseline
+from armpose.evaluation import iterative as baseline_mod
 from armpose.evaluation.metrics import error_summary, nearest_slot, take_slot
 from armpose.solver.inputs import SolveOptions
 from armpose.model.spec import ArmModelSpec
@@ -119,7 +119,6 @@ def run_compare(spec: ArmModelSpec, n_sequences: int = 8, n_frames: int = 120,
     """Run every method on the same seeded sequences and noise draws."""
     from tqdm import tqdm
 
-    baseline_mod = load_iterative_baseline()
     settings = baseline_settings or baseline_mod.LMSettings()
     decoders, notes = sequence_decoders() if include_decoders else ({}, [])
     methods = [REFERENCE_METHOD, "ArmPose 1 frame/call"] + [f"ArmPose {m}" for m in decoders] + ["iterative LM"]

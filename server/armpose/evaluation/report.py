@@ -96,7 +96,7 @@ def write_page(page: Path, out: Path, rob: robustness.RobustnessResult | None,
                  "- *ArmPose single-frame*: `solve_batch` over the sequence, best-ranked candidate; "
                  "*1 frame/call*: the same answers timed one `solve_batch` call per frame; "
                  "*viterbi* / *greedy*: `armpose.sequence.decode` (timed with the solve), when present.",
-                 "- *iterative LM* (`benchmarks/iterative_baseline.py`): Levenberg–Marquardt on the 4 "
+                 "- *iterative LM* (`armpose.evaluation.iterative`): Levenberg–Marquardt on the 4 "
                  "joint angles, reprojection error of elbow and wrist [px] + a weak comfort prior "
                  "(w = 1 px²) + a temporal term towards the previous frame (w = 100 px²), Pinocchio "
                  "Jacobians, joint limits as box constraints (active set + clamping), starts: previous "

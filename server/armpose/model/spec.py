@@ -3,7 +3,8 @@
 The file holds the modified Denavit–Hartenberg table of SPEC §6, the default segment
 lengths, the joint limits (degrees, as the paper gives them), the per-joint velocity
 and acceleration limits, the comfort posture and the constant rotation from the torso
-frame to the DH base frame 0. See ``models/human_arm.toml`` for the documented format.
+frame to the DH base frame 0. See ``models/human_arm.toml`` (package data
+``armpose/model/data/human_arm.toml``) for the documented format.
 
 Convention:
     ``T_i = Rx(alpha_i) · Tx(a_i) · Rz(theta_offset_i + q_i) · Tz(r_i)``.
@@ -14,6 +15,7 @@ Convention:
 
 from __future__ import annotations
 
+import importlib.resources
 import math
 import tomllib
 from dataclasses import dataclass, field, replace
@@ -216,8 +218,9 @@ def parse_model(text: str, path: str = "<string>") -> ArmModelSpec:
 
 
 def default_model_path() -> Path:
-    """Path of the embedded default model, ``models/human_arm.toml`` in the repository."""
-    return Path(__file__).resolve().parents[3] / "models" / "human_arm.toml"
+    """Path of the embedded default model: package data ``armpose/model/data/human_arm.toml``
+    (``models/human_arm.toml`` in the repository links to it)."""
+    return Path(str(importlib.resources.files("armpose.model").joinpath("data", "human_arm.toml")))
 
 
 def load_model(path: str | Path | None = None) -> ArmModelSpec:

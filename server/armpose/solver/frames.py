@@ -43,9 +43,14 @@ def arm_rotations(R_camera_body: np.ndarray, side: str, R_torso_base: np.ndarray
     return R_body_camera, R_base_torso @ R_body_camera
 
 
+def R_camera_model_torso(R_camera_body: np.ndarray, side: str) -> np.ndarray:
+    """(3, 3) the right-arm model's torso axes in camera axes (for the left arm, mirrored)."""
+    return R_camera_body @ MIRROR_LATERAL if side == "left" else R_camera_body
+
+
 def R_camera_base(R_camera_body: np.ndarray, side: str, R_torso_base: np.ndarray) -> np.ndarray:
     """(3, 3) DH base axes in camera axes (the inverse of :func:`arm_rotations`' second)."""
-    return R_camera_body @ MIRROR_LATERAL @ R_torso_base if side == "left" else R_camera_body @ R_torso_base
+    return R_camera_model_torso(R_camera_body, side) @ R_torso_base
 
 
 def R_torso_camera(R_camera_body: np.ndarray, side: str) -> np.ndarray:
