@@ -108,7 +108,7 @@ def against(tree: Path, args) -> None:
     for key in runs["this tree"][0]:
         a = statistics.median(r[key] for r in runs["this tree"])
         b = statistics.median(r[key] for r in runs["other"])
-        print(f"{key:<42}{a:>14,.1f}{b:>14,.1f}{a / b:>12.3f}")
+        print(f"{key:<42}{a:>14,.3f}{b:>14,.3f}{a / b:>12.3f}")
 
 
 def main() -> None:
