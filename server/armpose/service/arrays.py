@@ -18,9 +18,10 @@ import numpy as np
 
 from armpose.camera import Camera
 from armpose.errors import InvalidInputError
-from armpose.flags import FrameStatus
-from armpose.inputs import FACING_CAMERA, MAX_DISTANCE_M, MAX_PIXEL_PX
-from armpose.solution import SLOTS, BatchSolution
+from armpose.solver.flags import FrameStatus
+from armpose.solver.frames import FACING_CAMERA
+from armpose.solver.inputs import MAX_DISTANCE_M, MAX_PIXEL_PX
+from armpose.solver.solution import SLOTS, BatchSolution
 
 # --- arrays -------------------------------------------------------------------------
 

@@ -22,7 +22,7 @@ from armpose.service import wire
 from armpose.service.requests import PartCache
 from armpose.service.solving import read_setup, solve_message
 from armpose.service.work import Stop
-from armpose.solution import BatchSolution
+from armpose.solver.solution import BatchSolution
 from armpose_proto.v1 import armpose_service_pb2 as api_pb
 
 DEFAULT_LAG_FRAMES = 5

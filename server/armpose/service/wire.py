@@ -25,7 +25,7 @@ import struct
 import numpy as np
 
 from armpose.service.arrays import error_to_proto
-from armpose.solution import BatchSolution
+from armpose.solver.solution import BatchSolution
 from armpose_proto.v1 import armpose_service_pb2 as api_pb
 from armpose_proto.v1 import types_pb2 as pb
 
