@@ -15,10 +15,7 @@ from __future__ import annotations
 
 import argparse
 import collections
-import os
 import random
-import re
-import subprocess
 import sys
 import threading
 import time
@@ -29,30 +26,7 @@ import grpc
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 import service_fuzz_cases as fc  # noqa: E402
-
-
-def start_server(extra: list[str], tree: str | None = None) -> tuple[subprocess.Popen, int]:
-    """``armpose serve`` in a child process (of the checkout ``tree``: default this one);
-    (process, port)."""
-    env = dict(os.environ, ARMPOSE_LOG_LEVEL="ERROR")
-    if tree:
-        env["PYTHONPATH"] = f"{tree}/server:{tree}/client"
-    proc = subprocess.Popen([sys.executable, "-m", "armpose.cli", "serve", "--port", "0", *extra], env=env,
-                            stderr=subprocess.PIPE, text=True)
-    while True:
-        line = proc.stderr.readline()
-        if not line:
-            raise RuntimeError("the server did not start")
-        if m := re.search(r"listening on [\d.]+:(\d+)", line):
-            threading.Thread(target=lambda: [None for _ in proc.stderr], daemon=True).start()  # drain its log
-            return proc, int(m.group(1))
-
-
-def rss_mb(pid: int) -> float:
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024
-    return float("nan")
+from serve_child import rss_mb, start_server  # noqa: E402
 
 
 def one_case(channel, seed: int, raw_share: float):

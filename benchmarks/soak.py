@@ -24,42 +24,18 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import os
 import random
-import re
-import subprocess
 import sys
-import threading
 import time
-from pathlib import Path
 
 import grpc
 import numpy as np
 
 from armpose_proto.v1 import armpose_service_pb2 as api
+from serve_child import rss_mb, start_server
 
 PATH = "/armpose.v1.ArmPose/TrackSequence"
 METHODS = [m.name for m in api.DESCRIPTOR.services_by_name["ArmPose"].methods]
-
-
-def start_server(flags: list[str]) -> tuple[subprocess.Popen, int]:
-    env = dict(os.environ, ARMPOSE_LOG_LEVEL="ERROR")
-    proc = subprocess.Popen([sys.executable, "-m", "armpose.cli", "serve", "--port", "0", *flags], env=env,
-                            stderr=subprocess.PIPE, text=True)
-    while True:
-        line = proc.stderr.readline()
-        if not line:
-            raise RuntimeError("the server did not start")
-        if m := re.search(r"listening on [\d.]+:(\d+)", line):
-            threading.Thread(target=lambda: [None for _ in proc.stderr], daemon=True).start()
-            return proc, int(m.group(1))
-
-
-def rss_mb(pid: int) -> float:
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024
-    return float("nan")
 
 
 def _array(msg, a, dtype: str) -> None:

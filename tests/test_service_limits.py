@@ -247,3 +247,28 @@ def test_documented_maximum_batch_passes_the_size_check():
     bound = lm.batch_answer_bytes(limits.max_batch_frames, 1, False, limits.max_frame_errors)
     assert bound <= limits.max_message_bytes
     assert lm.batch_answer_bytes(limits.max_batch_frames, 1, True, limits.max_frame_errors) > limits.max_message_bytes
+
+
+def test_reflection_switchable_and_no_paths_in_answers():
+    from grpc_reflection.v1alpha import reflection_pb2, reflection_pb2_grpc
+
+    def services(port: int):
+        with grpc.insecure_channel(f"127.0.0.1:{port}") as channel:
+            stub = reflection_pb2_grpc.ServerReflectionStub(channel)
+            request = reflection_pb2.ServerReflectionRequest(list_services="")
+            answer = next(iter(stub.ServerReflectionInfo(iter([request]), timeout=5)))
+            return {s.name for s in answer.list_services_response.service}
+
+    on, port_on = create_server("127.0.0.1:0", warm=False)
+    off, port_off = create_server("127.0.0.1:0", warm=False, reflection_enabled=False)
+    try:
+        assert "armpose.v1.ArmPose" in services(port_on)
+        with pytest.raises(grpc.RpcError) as info:
+            services(port_off)
+        assert info.value.code() == grpc.StatusCode.UNIMPLEMENTED
+        with ArmPoseClient(f"127.0.0.1:{port_on}", timeout_s=5) as c:
+            source = c.stub.GetModel(api.GetModelRequest(), timeout=5).model.source
+        assert source.endswith(".toml") and "/" not in source and "\\" not in source, source
+    finally:
+        stop(on, 0.2)
+        stop(off, 0.2)

@@ -48,15 +48,17 @@ def read_array(msg, field: str, dtype: str = "<f8") -> np.ndarray:
     return arr.reshape(shape)
 
 
+WIRE_DTYPES = {"Float64Array": "<f8", "Int32Array": "<i4"}
+
+
 def write_array(msg, arr: np.ndarray, packed: bool = False) -> None:
     """Fill a Float64Array / Int32Array from ``arr`` (bytes unless ``packed``)."""
-    is_float = msg.DESCRIPTOR.name == "Float64Array"
-    a = np.ascontiguousarray(arr, dtype="<f8" if is_float else "<i4")
+    a = np.ascontiguousarray(arr, dtype=WIRE_DTYPES[msg.DESCRIPTOR.name])
     msg.shape[:] = a.shape
     if packed:
         msg.values[:] = a.ravel().tolist()
-    else:
-        msg.data = a.tobytes()
+        return
+    msg.data = a.tobytes()
 
 
 def per_frame(msg, field: str, n: int, item_shape: tuple, default) -> np.ndarray:
