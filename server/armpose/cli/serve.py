@@ -87,10 +87,11 @@ def server_kwargs(args) -> dict:
 
     try:
         limits = ServiceLimits(**{f.name: getattr(args, f.name) for f in fields(ServiceLimits)})
+        if args.workers < 1 or not args.grace_s >= 0 or not args.drain_s >= 0:
+            raise ValueError("--workers must be >= 1, --grace-s and --drain-s >= 0")
     except ValueError as exc:
-        raise SystemExit(f"armpose serve: {exc}") from None
-    if args.workers < 1 or args.grace_s < 0 or args.drain_s < 0:
-        raise SystemExit("armpose serve: --workers must be >= 1, --grace-s and --drain-s >= 0")
+        print(f"armpose serve: {exc}", file=sys.stderr)
+        raise SystemExit(2) from None
     return dict(model=args.model, max_workers=args.workers, limits=limits, reflection_enabled=args.reflection)
 
 

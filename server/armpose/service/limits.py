@@ -10,6 +10,7 @@ streams longer than two million frames: that margin is in :data:`INT_BYTES`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 
 from armpose.service.status import ResourceLimitError
@@ -55,8 +56,8 @@ class ServiceLimits:
         for f in fields(self):
             value = getattr(self, f.name)
             low = 0 if f.name == "stream_idle_timeout_s" else 1
-            if not (isinstance(value, (int, float)) and not isinstance(value, bool) and value >= low):
-                raise ValueError(f"ServiceLimits.{f.name} must be a number >= {low}, got {value!r}")
+            if not (isinstance(value, (int, float)) and not isinstance(value, bool) and low <= value < math.inf):
+                raise ValueError(f"ServiceLimits.{f.name} must be a finite number >= {low}, got {value!r}")
 
 
 # Upper bounds of the encoded parts [bytes]. An array field: key + length + shape
