@@ -18,6 +18,7 @@ from armpose.service import ServiceLimits, create_server, stop
 from armpose.service import limits as lm
 from armpose_client import ArmPoseClient, ArmPoseRpcError, Camera, SolveOptions
 from armpose_proto.v1 import armpose_service_pb2 as api
+from armpose_proto.v1 import armpose_service_pb2_grpc as api_grpc
 
 CAM = Camera(1400, 1400, 960, 540)
 SHOULDER = [-0.1, 0.05, 2.5]
@@ -272,3 +273,59 @@ def test_reflection_switchable_and_no_paths_in_answers():
     finally:
         stop(on, 0.2)
         stop(off, 0.2)
+
+
+def _violation(call, *args) -> str:
+    from google.rpc import error_details_pb2
+    from grpc_status import rpc_status
+
+    with pytest.raises(grpc.RpcError) as info:
+        call(*args)
+    assert info.value.code() == grpc.StatusCode.INVALID_ARGUMENT, info.value.details()
+    bad = error_details_pb2.BadRequest()
+    rpc_status.from_call(info.value).details[0].Unpack(bad)
+    return bad.field_violations[0].field
+
+
+def test_magnitudes_enums_and_field_paths():
+    """Issue 13 items 4-5: huge finite values, unknown enum values, the exact paths."""
+    import service_fuzz_cases as fc
+
+    server, port = create_server("127.0.0.1:0", warm=False)
+    try:
+        with grpc.insecure_channel(f"127.0.0.1:{port}") as channel:
+            stub = api_grpc.ArmPoseStub(channel)
+
+            def frame(**changes):
+                req = fc.base("SolveFrame")
+                for path, value in changes.items():
+                    msg = req
+                    *parents, leaf = path.split(".")
+                    for p in parents:
+                        msg = getattr(msg, p)
+                    setattr(msg, leaf, value)
+                return req
+
+            cases = [(dict(side=7), "side"), (dict(selection=9), "selection"),
+                     (dict(**{"options.double_root_tol_m": 1e200}), "options.double_root_tol_m"),
+                     (dict(upper_arm_m=1e200), "upper_arm_m"), (dict(**{"camera.fx_px": 1e-300}), "camera.fx_px"),
+                     (dict(**{"elbow.u_px": 1e300}), "elbow")]
+            for changes, field in cases:
+                assert _violation(stub.SolveFrame, frame(**changes)) == field, changes
+            config = fc.base("TrackSequence")
+            config[0].config.camera.fx_px = -1.0
+            assert _violation(lambda r: list(stub.TrackSequence(iter(r), timeout=5)), config) == "config.camera.fx_px"
+            config = fc.base("TrackSequence")
+            config[0].config.response_encoding = 5
+            assert _violation(lambda r: list(stub.TrackSequence(iter(r), timeout=5)), config) == \
+                "config.response_encoding"
+            motion = fc.base("CheckMotion")
+            t = np.arange(40) / 30
+            t[3] = 1e308
+            fc._array(motion.timestamps_s, t)
+            assert _violation(stub.CheckMotion, motion) == "timestamps_s"  # not frames[3].timestamps_s
+            t[3] = t[2]
+            fc._array(motion.timestamps_s, t)
+            assert _violation(stub.CheckMotion, motion) == "timestamps_s"
+    finally:
+        stop(server, 0.2)
