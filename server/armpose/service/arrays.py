@@ -271,44 +271,19 @@ def scrub(arrays: dict[str, np.ndarray], status: np.ndarray) -> list[InvalidInpu
     Returns one error per such row (frame = row). Validation of the inputs' magnitudes
     should make this unreachable; this is the adapter's guarantee. One sum per field
     (NaN and inf propagate), not an elementwise test."""
-    bad = None
-    for name, a in arrays.items():
-        if a.dtype.kind == "f" and a.size:
-            s = a.reshape(a.shape[0], -1).sum(axis=1)
-            row_bad = ~np.isfinite(s)
-            bad = row_bad if bad is None else bad | row_bad
-    if bad is None or not bad.any():
+    floats = [a for a in arrays.values() if a.dtype.kind == "f" and a.size]
+    if math.isfinite(sum(float(a.sum()) for a in floats)):  # the usual case: one sum per field
+        return []
+    bad = np.zeros(len(arrays["count"]), bool)
+    for a in floats:
+        bad |= ~np.isfinite(a.reshape(a.shape[0], -1).sum(axis=1))
+    if not bad.any():
         return []
     rows = np.flatnonzero(bad)
     for name, a in arrays.items():
         a[rows] = -1 if name == "slot" else 0
     status[rows] = FrameStatus.INVALID_INPUT
     return [InvalidInputError("", NOT_FINITE, frame=int(i)) for i in rows]
-
-
-# Float fields of a solution that reach an answer (per frame and slot).
-_ANSWERED = ("elbow_in_camera_m", "wrist_in_camera_m", "elbow_in_torso_m", "wrist_in_torso_m", "joint_angles_rad",
-             "limit_distance_rad", "elbow_miss_m", "wrist_miss_m", "elbow_incidence", "wrist_incidence", "cost",
-             "total_cost", "elbow_covariance_m2", "wrist_covariance_m2")
-
-
-def scrub_solution(solution: BatchSolution) -> list[InvalidInputError]:
-    """:func:`scrub` on a whole solution, before a decoder reads it (TrackSequence): a
-    frame with a non-finite value in a valid slot loses its candidates (count 0) and gets
-    FRAME_STATUS_INVALID_INPUT; returns one error per such frame."""
-    valid = np.arange(SLOTS)[None, :] < solution.count[:, None]          # (N, 4)
-    bad = np.zeros(solution.n, bool)
-    for name in _ANSWERED:
-        a = getattr(solution, name)
-        if a is not None:
-            bad |= (valid & ~np.isfinite(a.reshape(a.shape[0], SLOTS, -1).sum(axis=2))).any(axis=1)
-    if not bad.any():
-        return []
-    frames = np.flatnonzero(bad)
-    solution.order[frames] = -1
-    solution.count[frames] = 0
-    solution.status[frames] = FrameStatus.INVALID_INPUT
-    return [InvalidInputError("", NOT_FINITE, frame=int(i)) for i in frames]
 
 
 def with_errors(errors: list[InvalidInputError], more: list[InvalidInputError]) -> list[InvalidInputError]:

@@ -92,17 +92,15 @@ class ArmPoseServicer:
         call = current()
         session: TrackSession | None = None
         stop = self.worker.stop_for(context)
-        idle = self.limits.stream_idle_timeout_s or None
+        watchdog = _Idle(self.limits.stream_idle_timeout_s)
         messages = request_iterator.__aiter__()
         index = 0
         while True:
             try:
-                data = await asyncio.wait_for(messages.__anext__(), idle)
+                with watchdog:
+                    data = await messages.__anext__()
             except StopAsyncIteration:
                 break
-            except asyncio.TimeoutError:
-                raise DeadlineExceeded(f"stream idle for more than {idle:g} s "
-                                       f"(the server's stream_idle_timeout_s)") from None
             stop.check(call.frames)
             request = parse(api_pb.TrackSequenceRequest, data, f"message {index} of the stream")
             index += 1
@@ -122,6 +120,36 @@ class ArmPoseServicer:
             yield answer
         if session is not None:
             yield session.finish()
+
+
+class _Idle:
+    """``with watchdog: await <next message>``: raises :class:`DeadlineExceeded` when no
+    message came within ``timeout_s`` (0: never). One timer per wait (``call_later``),
+    not a task per message as ``asyncio.wait_for`` would create (10-15 % of a stream's
+    throughput)."""
+
+    def __init__(self, timeout_s: float) -> None:
+        self.timeout_s = timeout_s
+        self.timer: asyncio.TimerHandle | None = None
+        self.fired = False
+
+    def __enter__(self) -> None:
+        if self.timeout_s:
+            task = asyncio.current_task()
+            self.timer = asyncio.get_running_loop().call_later(self.timeout_s, self._fire, task)
+
+    def _fire(self, task: asyncio.Task) -> None:
+        self.fired = True
+        task.cancel()
+
+    def __exit__(self, kind, exc, tb) -> bool:
+        if self.timer is not None:
+            self.timer.cancel()
+        if self.fired and kind is asyncio.CancelledError:
+            asyncio.current_task().uncancel()
+            raise DeadlineExceeded(f"stream idle for more than {self.timeout_s:g} s (the server's "
+                                   f"stream_idle_timeout_s)") from None
+        return False
 
 
 def _serialize(response) -> bytes:

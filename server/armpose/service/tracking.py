@@ -98,7 +98,6 @@ class TrackSession:
         self._check_times(t)
         stop.check(self.n)
         solution, errors, names = solve_message(self.arm, frames, self.setup, n)
-        errors = ar.with_errors(errors, ar.scrub_solution(solution))
         first = self.n
         self.chunks.append((first, solution, t))
         self.last_solution = solution
@@ -141,6 +140,11 @@ class TrackSession:
         order = np.lexsort((final, frames))
         frames, slots, final = frames[order], slots[order], final[order]
         arrays, status, times = self._gather(frames, slots, k)
+        status = status.copy()  # (scrub marks rows in the answer, not in the kept solutions)
+        not_finite = ar.scrub(arrays, status)
+        if not_finite:  # (rows are answered in frame order: the row index gives the frame)
+            errors = [*errors, *((InvalidInputError("", e.reason, frame=int(frames[e.frame])), {}, 0)
+                                 for e in not_finite)]
         fields = {"frame_index": frames, "timestamps_s": times, "is_final": final.astype(np.int32),
                   "status": ar.status_to_proto(status), "chosen_slot": slots}
         errors = list(errors)[:self.limits.max_frame_errors]

@@ -114,16 +114,24 @@ def array_wire(arr, dtype: str) -> Wire:
     """A Float64Array (``<f8``) / Int32Array (``<i4``) with ``data`` bytes, as :class:`Wire`:
     one header (shape, data key and length) and the array's own buffer. ``arr`` may be a
     list of arrays (chunks of one array along axis 0): their buffers follow each other
-    (no concatenation)."""
-    chunks = [np.ascontiguousarray(a, dtype=dtype) for a in (arr if isinstance(arr, list) else [arr])]
-    first = chunks[0]
-    shape_ = (sum(a.shape[0] for a in chunks), *first.shape[1:]) if first.ndim else ()
-    nbytes = sum(a.nbytes for a in chunks)
+    under one header (no concatenation)."""
+    if isinstance(arr, list):
+        if len(arr) == 1:
+            arr = arr[0]
+        else:
+            chunks = [np.ascontiguousarray(a, dtype=dtype) for a in arr]
+            return _array_parts(chunks, (sum(a.shape[0] for a in chunks), *chunks[0].shape[1:]))
+    a = np.ascontiguousarray(arr, dtype=dtype)
+    return _array_parts([a] if a.nbytes else [], a.shape)
+
+
+def _array_parts(chunks: list[np.ndarray], shape: tuple[int, ...]) -> Wire:
     head = b""
-    if shape_:
-        shape = b"".join([_varint(int(d)) for d in shape_])
-        head = _SHAPE_KEY + _varint(len(shape)) + shape
+    if shape:
+        dims = b"".join([_varint(int(d)) for d in shape])
+        head = _SHAPE_KEY + _varint(len(dims)) + dims
     w = Wire()
+    nbytes = sum(a.nbytes for a in chunks)
     if nbytes:
         w.parts = [head + _DATA_KEY + _varint(nbytes), *(a for a in chunks if a.nbytes)]
         w.size = len(w.parts[0]) + nbytes
