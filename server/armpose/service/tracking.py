@@ -31,6 +31,7 @@ DECODERS = ("viterbi", "single")
 # armpose.motion: the decoder's motion costs divide by the time steps).
 MAX_TIMESTAMP_S = 1e10
 MIN_STEP_S = 1e-6
+MAX_STREAM_FRAMES = 2 ** 31 - 1
 
 
 class TrackSession:
@@ -79,6 +80,8 @@ class TrackSession:
         """N of a chunk, checked against the limits (frames, answer bytes) before any work."""
         n = ar.frame_count(frames)
         lm.check_count("max_batch_frames", n, self.limits.max_batch_frames, "send smaller chunks")
+        # frame_index is an int32 on the wire: a longer session would wrap it
+        lm.check_count("stream_frames", self.n + n, MAX_STREAM_FRAMES, "open a new stream")
         rows = n if self.lag == 0 else 2 * n   # provisional rows + at most n final ones
         lm.check_answer(lm.track_answer_bytes(rows, self.setup.k, self.setup.options.covariance,
                                               self.limits.max_frame_errors), self.limits,
