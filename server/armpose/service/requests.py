@@ -30,33 +30,38 @@ def parse(message_type, data: bytes, what: str = "the request"):
 
 
 _ENUM, _MESSAGE = FieldDescriptor.TYPE_ENUM, FieldDescriptor.TYPE_MESSAGE
-# Messages holding no enum anywhere (array payloads): not walked.
-_NO_ENUMS: dict[str, bool] = {}
+# Per message type: its enum fields (name, declared values, repeated) and the message
+# fields that hold enums somewhere below (name, repeated, presence); built once.
+_PLANS: dict[str, tuple[list, list]] = {}
 
 
-def _has_enums(descriptor) -> bool:
+def _plan(descriptor) -> tuple[list, list]:
     name = descriptor.full_name
-    if name not in _NO_ENUMS:
-        _NO_ENUMS[name] = False  # (recursion guard)
-        _NO_ENUMS[name] = any(f.type == _ENUM or (f.type == _MESSAGE and _has_enums(f.message_type))
-                              for f in descriptor.fields)
-    return _NO_ENUMS[name]
+    if name not in _PLANS:
+        _PLANS[name] = ([], [])  # (recursion guard)
+        enums = [(f.name, frozenset(f.enum_type.values_by_number), f.is_repeated)
+                 for f in descriptor.fields if f.type == _ENUM]
+        subs = [(f.name, f.is_repeated, f.has_presence) for f in descriptor.fields
+                if f.type == _MESSAGE and any(_plan(f.message_type))]
+        _PLANS[name] = (enums, subs)
+    return _PLANS[name]
 
 
 def check_enums(msg, prefix: str = "") -> None:
     """Raise naming the first enum field (path from the request) with an undeclared value."""
-    for fd, value in msg.ListFields():
-        path = f"{prefix}{fd.name}"
-        if fd.type == _ENUM:
-            values = value if fd.is_repeated else (value,)
-            for v in values:
-                if v not in fd.enum_type.values_by_number:
-                    raise InvalidInputError(path, f"unknown {fd.enum_type.name} value {v}")
-        elif fd.type == _MESSAGE and _has_enums(fd.message_type):
-            items = value if fd.is_repeated else (value,)
-            for i, item in enumerate(items):
-                sub = f"{path}[{i}]." if fd.is_repeated else f"{path}."
-                check_enums(item, sub)
+    enums, subs = _plan(msg.DESCRIPTOR)
+    for name, declared, repeated in enums:
+        value = getattr(msg, name)
+        for v in (value if repeated else (value,)):
+            if v not in declared:
+                kind = msg.DESCRIPTOR.fields_by_name[name].enum_type.name
+                raise InvalidInputError(f"{prefix}{name}", f"unknown {kind} value {v}")
+    for name, repeated, presence in subs:
+        if repeated:
+            for i, item in enumerate(getattr(msg, name)):
+                check_enums(item, f"{prefix}{name}[{i}].")
+        elif not presence or msg.HasField(name):
+            check_enums(getattr(msg, name), f"{prefix}{name}.")
 
 
 class PartCache:
