@@ -188,7 +188,7 @@ def _unary(client, arm, camera, common, scene, elbow_px, wrist_px, calls: int, r
     req = SolveRequest(scene.camera, [Frame(elbow_px[0], wrist_px[0],
                                             Shoulder("position", position_in_camera_m=scene.shoulder_in_camera_m))],
                        upper_arm_m=scene.upper_arm_m, forearm_m=scene.forearm_m,
-                       rotation_camera_body=scene.R_camera_body)
+                       R_camera_body=scene.R_camera_body)
     got = _median_latencies({
         "service": lambda i: client.solve_frame(camera, elbow_px[i % 1000], wrist_px[i % 1000], **common),
         "floor": lambda i: client.health(),
