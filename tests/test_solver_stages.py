@@ -260,3 +260,18 @@ def test_slot_jacobians_match_finite_differences_of_the_roots():
             assert_close(got, fd, 1e-5 * max(1.0, np.abs(fd).max()), f"frame {i} slot {k}")
             checked += 1
     assert checked > 20
+
+
+def test_kernel_caches_depend_on_every_file_they_compile_in():
+    """numba keys its cache on the defining file only; the stages live in other files, so
+    every cached kernel also carries a digest of all of them (armpose.jit)."""
+    from armpose import jit
+    from armpose.sequence import kernels as sequence_kernels
+    from armpose.solver import arrays
+
+    names = {p.name for p in jit.KERNEL_SOURCES}
+    assert {"ray_sphere.py", "joints.py", "angles.py", "ranking.py", "numeric.py", "flags.py", "kernels.py"} <= names
+    for fn in (kernel.solve_frames, arrays.slot_jacobians, arrays.posture_joints, sequence_kernels.motion_costs):
+        assert fn._cache._cache_file._source_stamp[1] == jit.SOURCE_DIGEST
+    for ufunc in (angles.wrap_angles, angles.angle_differences, angles.limit_distances):
+        assert ufunc._dispatcher.cache._cache_file._source_stamp[1] == jit.SOURCE_DIGEST

@@ -24,7 +24,8 @@ SOURCE_DIGEST = hashlib.sha256(b"".join(p.read_bytes() for p in KERNEL_SOURCES i
 def _stamp_with_digest(dispatcher) -> None:
     """Make the cache of ``dispatcher`` depend on :data:`SOURCE_DIGEST` as well as on its
     own file (numba's private cache index; skipped if numba changes it)."""
-    cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
+    cache = getattr(dispatcher, "_cache", None) or getattr(dispatcher, "cache", None)
+    cache_file = getattr(cache, "_cache_file", None)
     if cache_file is not None and hasattr(cache_file, "_source_stamp"):
         cache_file._source_stamp = (cache_file._source_stamp, SOURCE_DIGEST)
 
@@ -54,13 +55,13 @@ def stage(fn):
     return numba.njit(inline="always", nogil=True, cache=False)(fn)
 
 
-def vectorize(signatures: list[str]):
-    """Decorator: a numpy ufunc compiled from a scalar function (cached as :func:`jit` is)."""
-    def decorate(fn):
-        try:
-            ufunc = numba.vectorize(signatures, cache=True, nopython=True)(fn)
-        except RuntimeError:
-            return numba.vectorize(signatures, cache=False, nopython=True)(fn)
-        return ufunc
-
-    return decorate
+def vectorize(fn):
+    """Decorator: a numpy ufunc of a scalar function, compiled for the argument types of
+    its first call (numba's DUFunc; cached as :func:`jit` is, with :data:`SOURCE_DIGEST`).
+    Lazy, so that importing the library loads no ufunc it does not use."""
+    try:
+        ufunc = numba.vectorize(cache=True, nopython=True)(fn)
+    except RuntimeError:  # no writable cache directory
+        return numba.vectorize(cache=False, nopython=True)(fn)
+    _stamp_with_digest(getattr(ufunc, "_dispatcher", None))
+    return ufunc

@@ -34,19 +34,19 @@ def limit_distance(value: float, lower: float, upper: float) -> float:
     return maximum(minimum(value - upper, (lower + TWO_PI) - value), 0.0)
 
 
-@vectorize(["float64(float64, float64)"])
+@vectorize
 def wrap_angles(x, lower):
     """Array form of :func:`wrap` (a ufunc: shapes broadcast)."""
     return wrap(x, lower)
 
 
-@vectorize(["float64(float64, float64)"])
+@vectorize
 def angle_differences(a, b):
     """Array form of :func:`angle_difference` (a ufunc: shapes broadcast)."""
     return angle_difference(a, b)
 
 
-@vectorize(["float64(float64, float64, float64)"])
+@vectorize
 def limit_distances(value, lower, upper):
     """Array form of :func:`limit_distance` (a ufunc: shapes broadcast)."""
     return limit_distance(value, lower, upper)
