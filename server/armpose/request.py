@@ -64,7 +64,7 @@ class Frame:
         shoulder: the shoulder for this frame.
         elbow_confidence, wrist_confidence: detector confidences in [0, 1] (default 1).
         upper_arm_m, forearm_m: per-frame lengths [m] (default: the request's).
-        R_camera_body: (3, 3) per-frame torso rotation (default: the request's).
+        R_camera_body: (3, 3) per-frame body axes in camera axes (default: the request's).
         timestamp_s: time of the frame [s] (sequences only).
     """
 
@@ -88,7 +88,8 @@ class SolveRequest:
         frames: the frames.
         side: ``"right"`` or ``"left"``.
         upper_arm_m, forearm_m: lengths [m] (default: the model's).
-        R_camera_body: (3, 3) torso rotation (default: facing the camera).
+        R_camera_body: (3, 3) body axes in camera axes, x_camera = R · x_body (default:
+            facing the camera, see docs/ARCHITECTURE.md).
         options: solver options (noise σ etc.).
     """
 
