@@ -93,3 +93,17 @@ def slot_jacobians(ray_e: np.ndarray, dray_e: np.ndarray, ray_w: np.ndarray, dra
                     jac_w[i, k, 0, 2 + p] = dlam_w * dwx + lam_w * vx
                     jac_w[i, k, 1, 2 + p] = dlam_w * dwy + lam_w * vy
                     jac_w[i, k, 2, 2 + p] = dlam_w * dwz + lam_w * vz
+
+
+@jit()
+def covariances(jac: np.ndarray, scale: float, out: np.ndarray) -> None:
+    """``out[i, k] = scale · J Jᵀ`` for Jacobians ``jac`` (N, K, 3, P) → (N, K, 3, 3)
+    (numpy's batched matmul is slow on 3 × 4 matrices)."""
+    for i in range(jac.shape[0]):
+        for k in range(jac.shape[1]):
+            for a in range(3):
+                for b in range(a, 3):
+                    acc = 0.0
+                    for p in range(jac.shape[3]):
+                        acc += jac[i, k, a, p] * jac[i, k, b, p]
+                    out[i, k, a, b] = out[i, k, b, a] = scale * acc

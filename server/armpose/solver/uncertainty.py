@@ -40,7 +40,7 @@ import numpy as np
 
 from armpose.model.spec import ArmModelSpec
 from armpose.solver import kernel
-from armpose.solver.arrays import slot_jacobians
+from armpose.solver.arrays import covariances, slot_jacobians
 from armpose.solver.inputs import BatchInput, SolveOptions
 from armpose.solver.kernel import f64, kernel_rotations
 from armpose.solver.solution import BatchSolution
@@ -90,7 +90,7 @@ def point_jacobians(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions, 
             use = double[rows] & np.isfinite(secant).all(axis=(-2, -1))
             full[rows] = np.where(use[..., None, None], secant, full[rows])
     keep = valid[..., None, None]
-    return jac_e * keep, jac_w * keep
+    return np.multiply(jac_e, keep, out=jac_e), np.multiply(jac_w, keep, out=jac_w)
 
 
 def _secants(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions, solution: BatchSolution,
@@ -144,7 +144,7 @@ def propagate(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions, soluti
 
 
 def covariance(jac: np.ndarray, sigma: float) -> np.ndarray:
-    """``σ² J Jᵀ`` for stacked Jacobians (..., 3, P)."""
-    out = jac @ np.swapaxes(jac, -1, -2)
-    out *= sigma**2
+    """``σ² J Jᵀ`` for stacked Jacobians (N, K, 3, P) → (N, K, 3, 3)."""
+    out = np.empty(jac.shape[:-1] + (3,))
+    covariances(f64(jac), float(sigma) ** 2, out)
     return out
