@@ -132,8 +132,9 @@ def test_batch_input_is_validated_per_frame():
 
 def test_chunked_threaded_batch_equals_one_chunk():
     """Batches larger than a chunk run on threads; the answer is the same, errors keep their index."""
-    import armpose.solver.batch as batch
-    from armpose.solver.batch import CHUNK_FRAMES, solve_batch
+    import armpose.solver.threads as threads_module
+    from armpose.solver.batch import solve_batch
+    from armpose.solver.threads import CHUNK_FRAMES
 
     scene = Scene(Camera(1400, 1400, 960, 540), np.array([-0.2, -0.3, 2.5]), yaw_rotation(0.2), 0.3, 0.27)
     n = 2 * CHUNK_FRAMES + 17
@@ -142,14 +143,15 @@ def test_chunked_threaded_batch_equals_one_chunk():
     pe = scene.camera.project(elbow)
     pe[CHUNK_FRAMES + 5] = np.nan
     inp = scene.batch_input(pe, scene.camera.project(wrist))
-    options = SolveOptions(pixel_sigma_px=1.0)
-    saved, batch.CHUNK_FRAMES = batch.CHUNK_FRAMES, n
+    options = SolveOptions(pixel_sigma_px=1.0, covariance=True)
+    saved, threads_module.CHUNK_FRAMES = threads_module.CHUNK_FRAMES, n
     try:
         whole = solve_batch(SPEC, inp, options)
     finally:
-        batch.CHUNK_FRAMES = saved
+        threads_module.CHUNK_FRAMES = saved
     for threads in (1, 2):
         chunked = solve_batch(SPEC, inp, options, threads=threads)
-        for name in ("valid", "joint_angles_rad", "elbow_in_camera_m", "total_cost", "order", "flags", "status"):
+        for name in ("valid", "joint_angles_rad", "elbow_in_camera_m", "total_cost", "order", "flags", "status",
+                     "elbow_covariance_m2", "wrist_covariance_m2"):
             assert np.array_equal(getattr(chunked, name), getattr(whole, name)), name
         assert [(e.frame, e.field) for e in chunked.errors] == [(CHUNK_FRAMES + 5, "elbow_px")]

@@ -4,7 +4,8 @@ Modules, in the order a solve runs them (docs/ARCHITECTURE.md walks through the 
 
 - :mod:`.inputs`: :class:`SolveOptions`, :class:`BatchInput` and their validation;
 - :mod:`.frames`: every rotation between camera, body, torso, model and DH base frames;
-- :mod:`.batch`: :func:`solve_batch` (chunks, threads, placeholders, rays) around
+- :mod:`.batch`: :func:`solve_batch` (placeholders, rays; chunks over threads with
+  :mod:`.threads`) around
 - :mod:`.kernel`: the compiled per-frame solve, built from the stages in
   :mod:`.ray_sphere` (roots and their gradients), :mod:`.joints` (IK),
   :mod:`.angles` (wrapping, limit distance), :mod:`.ranking` (branch choice, costs) and

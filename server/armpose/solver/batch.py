@@ -11,9 +11,6 @@ the two to 1e-9.
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
-
 import numpy as np
 
 from armpose.errors import InvalidInputError
@@ -23,14 +20,10 @@ from armpose.solver.kernel import f64, kernel_rotations
 from armpose.solver.flags import FrameStatus
 from armpose.solver.inputs import BatchInput, SolveOptions
 from armpose.solver.solution import BatchSolution
+from armpose.solver.threads import CHUNK_FRAMES, over_chunks
 from armpose.solver.uncertainty import propagate
 
-_DEFAULT_THREADS = min(os.cpu_count() or 1, 4)
-# With the kernel, 4096–65536 measured alike on 2 cores (within noise); 8192 keeps the
-# fixed cost of a chunk (≈ 50 µs of Python and numpy calls) under 1 % and still splits
-# mid-size batches over the threads.
-CHUNK_FRAMES = 8192
-
+__all__ = ["CHUNK_FRAMES", "solve_batch"]
 
 def solve_batch(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions = SolveOptions(),
                 default_q3: np.ndarray | None = None, threads: int | None = None) -> BatchSolution:
@@ -43,28 +36,21 @@ def solve_batch(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions = Sol
             each candidate's 3D covariance (armpose.solver.uncertainty).
         default_q3: (N,) humeral rotation to use where it is unobservable (straight arm),
             e.g. the previous frame's [rad]; default: the middle of its range.
-        threads: worker threads over chunks of :data:`CHUNK_FRAMES` frames (the kernel
-            releases the GIL); default: ``os.cpu_count()``, at most 4.
+        threads: worker threads over chunks of :data:`~armpose.solver.threads.CHUNK_FRAMES`
+            frames (the kernel releases the GIL); default: ``os.cpu_count()``, at most 4.
     """
     n = inp.n
     out = BatchSolution.allocate(n)
-    bounds = [(a, min(a + CHUNK_FRAMES, n)) for a in range(0, n, CHUNK_FRAMES)] or [(0, 0)]
     q3 = None if default_q3 is None else np.asarray(default_q3, dtype=float)
 
-    def run(bound: tuple[int, int]) -> list:
-        a, b = bound
+    def run(a: int, b: int) -> list[InvalidInputError]:
         part = inp if (a, b) == (0, n) else inp.slice(a, b)
         return _solve_chunk(spec, part, options, None if q3 is None else q3[a:b], out, a)
 
-    workers = min(threads or _DEFAULT_THREADS, len(bounds))
-    if workers > 1:
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            chunk_errors = list(pool.map(run, bounds))
-    else:
-        chunk_errors = [run(bound) for bound in bounds]
-    out.errors = [e for errors in chunk_errors for e in errors]
+    out.errors = [e for errors in over_chunks(n, run, threads) for e in errors]
     if options.covariance:  # SPEC §10: first-order propagation of pixel_sigma_px
-        out.elbow_covariance_m2, out.wrist_covariance_m2 = propagate(spec, inp, options, out, default_q3)
+        out.elbow_covariance_m2, out.wrist_covariance_m2 = propagate(spec, inp, options, out, default_q3,
+                                                                     threads=threads)
     return out
 
 

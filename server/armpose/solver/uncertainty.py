@@ -36,6 +36,8 @@ The tests check ``J`` against central finite differences of the whole solve
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from armpose.model.spec import ArmModelSpec
@@ -44,6 +46,7 @@ from armpose.solver.arrays import covariances, slot_jacobians
 from armpose.solver.inputs import BatchInput, SolveOptions
 from armpose.solver.kernel import f64, kernel_rotations
 from armpose.solver.solution import BatchSolution
+from armpose.solver.threads import over_chunks
 
 DEFAULT_STEP_PX = 1e-3
 # The four pixel coordinates' steps (elbow u, v, wrist u, v), each + then −: (8, 4).
@@ -127,7 +130,7 @@ def finite_secant(points: np.ndarray, centre: np.ndarray, valid: np.ndarray, ste
 
 def propagate(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions, solution: BatchSolution,
               default_q3: np.ndarray | None = None, sigma_px: float | None = None,
-              step_px: float = DEFAULT_STEP_PX) -> tuple[np.ndarray, np.ndarray]:
+              step_px: float = DEFAULT_STEP_PX, threads: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Covariances (N, 4, 3, 3) of every candidate's elbow and wrist, camera frame [m²].
 
     Args:
@@ -135,12 +138,27 @@ def propagate(spec: ArmModelSpec, inp: BatchInput, options: SolveOptions, soluti
         solution: its result.
         sigma_px: isotropic keypoint noise std [px] (default ``options.pixel_sigma_px``).
         step_px: see :func:`point_jacobians`.
+        threads: as for :func:`~armpose.solver.batch.solve_batch` (chunks in parallel).
 
     Invalid slots get zeros; at a double root see the module docstring (finite).
     """
-    sigma = options.pixel_sigma_px if sigma_px is None else float(sigma_px)
-    jac_e, jac_w = point_jacobians(spec, inp, options, solution, default_q3, step_px)
-    return covariance(jac_e, sigma), covariance(jac_w, sigma)
+    scale = (options.pixel_sigma_px if sigma_px is None else float(sigma_px)) ** 2
+    n = inp.n
+    cov_e, cov_w = np.empty((n, 4, 3, 3)), np.empty((n, 4, 3, 3))
+    q3 = None if default_q3 is None else np.asarray(default_q3, dtype=float)
+
+    def run(a: int, b: int) -> None:
+        whole = (a, b) == (0, n)
+        part = solution if whole else replace(solution, valid=solution.valid[a:b],
+                                              elbow_in_camera_m=solution.elbow_in_camera_m[a:b],
+                                              wrist_in_camera_m=solution.wrist_in_camera_m[a:b])
+        jac_e, jac_w = point_jacobians(spec, inp if whole else inp.slice(a, b), options, part,
+                                       None if q3 is None else q3[a:b], step_px)
+        covariances(jac_e, scale, cov_e[a:b])
+        covariances(jac_w, scale, cov_w[a:b])
+
+    over_chunks(n, run, threads)
+    return cov_e, cov_w
 
 
 def covariance(jac: np.ndarray, sigma: float) -> np.ndarray:
