@@ -7,7 +7,7 @@ test environment, visible through one ``.pth`` line (the editable install of the
 is a meta-path finder there, which a ``.pth`` line does not activate, so ``armpose`` can
 only come from the wheel; the test checks that it does). ``ARMPOSE_WHEEL_FULL_INSTALL=1``
 installs the dependencies from the package index (or pip's cache) instead: the same
-checks, a few minutes on a loaded machine.
+checks, ≈ 90 s with a warm pip cache on a loaded machine.
 """
 
 from __future__ import annotations
