@@ -41,7 +41,7 @@ def test_openpose_files_to_solve_recovers_the_posture(tmp_path, side):
     for i in range(len(e_px)):
         (tmp_path / f"frame_{i:012d}_keypoints.json").write_text(json.dumps(_openpose_doc(s_px, e_px[i], w_px[i], side)))
     out = subprocess.run([sys.executable, "-m", "armpose.cli", "keypoints", "openpose", str(tmp_path),
-                          "--camera", "1400", "1400", "960", "540", "--shoulder-depth-m", "2.5", "--side", side,
+                          "--skeleton", "body25", "--camera", "1400", "1400", "960", "540", "--shoulder-depth-m", "2.5", "--side", side,
                           "--fps", "25", "--sigma-px", "0"], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     request = loads_request(out.stdout)
@@ -56,10 +56,12 @@ def test_openpose_files_to_solve_recovers_the_posture(tmp_path, side):
 def test_openpose_person_selection_and_absence():
     _, s_px, e_px, w_px, _, _ = _scene_points(1)
     doc = _openpose_doc(s_px, e_px[0], w_px[0], people_before=1)
-    arm = read_arm(doc, "openpose", person=1)
+    arm = read_arm(doc, "openpose", person=1, skeleton="body25")
     assert np.allclose(arm.elbow_px, e_px[0]) and arm.elbow_confidence == pytest.approx(0.9)
-    assert read_arm(doc, "openpose", person=2) is None
+    assert read_arm(doc, "openpose", person=2, skeleton="body25") is None
     assert read_arm({"people": []}, "openpose") is None
+    absent = read_arm(doc, "openpose", person=0, skeleton="body25")  # all-zero person: absent, not (0, 0)
+    assert np.isnan(absent.elbow_px).all() and absent.elbow_confidence == 0.0
 
 
 def test_coco17_flat_and_nested_and_mmpose_predictions():
@@ -87,6 +89,7 @@ def test_mediapipe_needs_image_size_and_scales():
     ({"no_people": 1}, "openpose", "people"),
     ({"people": [{"pose_keypoints_2d": [1, 2]}]}, "openpose", "pose_keypoints_2d"),
     ({"people": [{"pose_keypoints_2d": [0.0] * 9}]}, "openpose", "keypoints"),
+    ({"people": [{"pose_keypoints_2d": [0.0] * 75}]}, "openpose", "skeleton"),
     ([{"no_keypoints": 1}], "coco17", "keypoints"),
 ])
 def test_bad_layouts_name_the_field(doc, fmt, field):

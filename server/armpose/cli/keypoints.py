@@ -1,5 +1,5 @@
-"""``armpose keypoints``: turn OpenPose / COCO-17 (MMPose, RTMPose) / MediaPipe output into
-an ``armpose solve`` request (docs/JSON.md), one frame per file."""
+"""``armpose keypoints``: turn OpenPose / MMPose (RTMPose, YOLO-pose) / MediaPipe output into
+an ``armpose solve`` request (docs/JSON.md) for one arm of one person (docs/KEYPOINTS.md)."""
 
 from __future__ import annotations
 
@@ -9,13 +9,18 @@ from pathlib import Path
 
 from armpose.camera import Camera
 from armpose.errors import InvalidInputError
-from armpose.keypoints import FORMATS, frames_from_files
+from armpose.keypoints import FORMATS, SKELETONS, frames_from_files
 
 
 def register(sub) -> None:
-    p = sub.add_parser("keypoints", help="convert pose-estimator JSON (OpenPose, COCO-17, MediaPipe) to a solve request")
-    p.add_argument("format", choices=FORMATS)
-    p.add_argument("inputs", nargs="+", help="JSON files, one per image, or folders of them (sorted by name)")
+    p = sub.add_parser("keypoints", help="convert pose-estimator JSON (OpenPose, MMPose, MediaPipe) to a solve request")
+    p.add_argument("format", choices=FORMATS, help="file format (coco17 = MMPose files in COCO-17; auto = recognise)")
+    p.add_argument("inputs", nargs="+", help="JSON files (per image or per video), or folders of them "
+                                            "(numeric frame order: frame_2 before frame_10)")
+    p.add_argument("--skeleton", help=f"keypoint layout: {', '.join(SKELETONS)} (needed when the point count "
+                                      "is ambiguous: 25 = body25 or body25b, 17 = coco17 or h36m17)")
+    p.add_argument("--min-confidence", type=float, default=0.0,
+                   help="a keypoint scored at or below this is absent (default 0)")
     cam = p.add_mutually_exclusive_group(required=True)
     cam.add_argument("--camera-file", help="OpenCV FileStorage calibration (README: Calibration files)")
     cam.add_argument("--camera", nargs=4, type=float, metavar=("FX", "FY", "CX", "CY"), help="pinhole intrinsics [px]")
@@ -23,7 +28,8 @@ def register(sub) -> None:
     depth.add_argument("--shoulder-depth-m", type=float, help="the shoulder's distance along the optical axis [m]")
     depth.add_argument("--scale-free", action="store_true", help="depth 1; give lengths in the same unit")
     p.add_argument("--side", choices=["right", "left"], default="right", help="the person's arm (default right)")
-    p.add_argument("--person", type=int, default=0, help="which detected person (default 0)")
+    p.add_argument("--person", type=int, default=0,
+                   help="person id: the file's person_id / track_id, else the tracker's by first appearance (default 0)")
     p.add_argument("--fps", type=float, default=30.0, help="frame rate for the timestamps [1/s]")
     p.add_argument("--image-size", nargs=2, type=int, metavar=("W", "H"), help="image size [px] (MediaPipe)")
     p.add_argument("--upper-arm-m", type=float)
@@ -33,21 +39,13 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    paths: list[Path] = []
-    for name in args.inputs:
-        path = Path(name)
-        if path.is_dir():
-            paths += sorted(path.glob("*.json"))
-        elif path.is_file():
-            paths.append(path)
-        else:
-            raise InvalidInputError("inputs", f"{name}: no such file or folder")
-    if not paths:
-        raise InvalidInputError("inputs", "no JSON file found")
-    frames, missing = frames_from_files(paths, args.format, args.side, args.person, args.fps,
-                                        tuple(args.image_size) if args.image_size else None)
+    frames, refused = frames_from_files(args.inputs, args.format, args.side, args.person, args.fps,
+                                        tuple(args.image_size) if args.image_size else None,
+                                        skeleton=args.skeleton, min_confidence=args.min_confidence)
     if not frames:
-        raise InvalidInputError("inputs", f"person {args.person} is in none of the {len(paths)} file(s)")
+        first = refused[0] if refused else "no frame"
+        raise InvalidInputError("inputs", f"no frame has the whole {args.side} arm of person {args.person} "
+                                          f"({len(refused)} refused; {first})")
     for frame in frames:
         if args.scale_free:
             frame["shoulder"]["scale_free"] = True
@@ -69,6 +67,6 @@ def run(args) -> int:
         request["options"] = {"pixel_sigma_px": args.sigma_px}
     json.dump(request, sys.stdout)
     sys.stdout.write("\n")
-    if missing:
-        print(f"armpose keypoints: person {args.person} absent from {len(missing)} file(s) (skipped)", file=sys.stderr)
+    for reason in refused:
+        print(f"armpose keypoints: refused {reason}", file=sys.stderr)
     return 0
