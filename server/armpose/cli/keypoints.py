@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from armpose.camera import Camera
+from armpose.calibration import load_calibration
 from armpose.errors import InvalidInputError
 from armpose.keypoints import FORMATS, SKELETONS, frames_from_files
 
@@ -39,6 +39,8 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    if args.camera_file:  # fail first, naming the file and key, before reading any keypoint
+        load_calibration(args.camera_file)
     frames, refused = frames_from_files(args.inputs, args.format, args.side, args.person, args.fps,
                                         tuple(args.image_size) if args.image_size else None,
                                         skeleton=args.skeleton, min_confidence=args.min_confidence)
@@ -56,7 +58,6 @@ def run(args) -> int:
     request = {"side": args.side, "frames": frames}
     if args.camera_file:
         request["camera_file"] = str(Path(args.camera_file).resolve())
-        Camera.load(args.camera_file)  # fail now, naming the file, rather than at solve time
     else:
         fx, fy, cx, cy = args.camera
         request["camera"] = {"fx": fx, "fy": fy, "cx": cx, "cy": cy}
