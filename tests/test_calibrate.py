@@ -68,9 +68,8 @@ def _render_charuco(camera: Camera, n_views: int, seed: int = 0):
         centre = np.array([rng.uniform(-0.05, 0.05), rng.uniform(-0.04, 0.04), rng.uniform(0.45, 0.6)])
         t = centre - R @ np.array([0.14, 0.10, 0.0])  # board centre in front of the camera
         H = camera.matrix @ np.column_stack([R[:, 0], R[:, 1], t]) @ np.diag([1 / ppm, 1 / ppm, 1.0])
-        img = cv2.warpPerspective(texture, H, (camera.width if hasattr(camera, "width") else camera.width_px,
-                                               camera.height if hasattr(camera, "height") else camera.height_px),
-                                  flags=cv2.INTER_AREA, borderValue=128)
+        img = cv2.warpPerspective(texture, H, (camera.width_px, camera.height_px), flags=cv2.INTER_AREA,
+                                  borderValue=128)
         images.append(img)
     return images
 

@@ -83,8 +83,7 @@ def test_opencv_sample_calibration_file():
 
 
 def _size(camera) -> tuple[int, int]:
-    return (getattr(camera, "width_px", getattr(camera, "width", 0)),
-            getattr(camera, "height_px", getattr(camera, "height", 0)))
+    return camera.width_px, camera.height_px
 
 
 def test_pose2sim_calib_toml_every_camera_and_its_extrinsics():

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from armpose import CalibrationFileError, Camera
+from armpose import Camera
 from armpose.lengths import from_parallel_frame, lower_bounds
 from helpers import assert_close
 
@@ -42,27 +42,7 @@ def test_batch_shapes():
     assert cam.project(np.ones((7, 3))).shape == (7, 2)
 
 
-def test_filestorage_round_trip_and_opencv_reads_it(tmp_path):
-    import cv2
-
-    cam = Camera(1412.5, 1409.0, 958.2, 541.7, skew_px=0.5, distortion=(-0.1, 0.02, 0.001, 0.002, -0.003),
-                 width_px=1920, height_px=1080)
-    path = tmp_path / "calib.yaml"
-    cam.save(path)
-    assert Camera.load(path) == cam
-    fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
-    assert_close(fs.getNode("camera_matrix").mat(), cam.matrix, 0, "OpenCV reads the matrix")
-    fs.release()
-
-
-def test_calibration_file_errors(tmp_path):
-    with pytest.raises(CalibrationFileError, match="no such file"):
-        Camera.load(tmp_path / "missing.yaml")
-    bad = tmp_path / "bad.yaml"
-    bad.write_text("%YAML:1.0\n---\nimage_width: 10\n")
-    with pytest.raises(CalibrationFileError) as info:
-        Camera.load(bad)
-    assert info.value.field == "camera_matrix"
+# FileStorage files: tests/test_calibration_files.py (armpose.calibration).
 
 
 def test_lengths_from_a_parallel_frame():

@@ -6,27 +6,18 @@ Convention:
     ``d = K⁻¹ (u, v, 1)ᵀ``, normalised so that ``d_z = 1``. Distortion coefficients are
     OpenCV's ``(k1, k2, p1, p2[, k3[, k4, k5, k6[, s1..s4[, τx, τy]]]])``.
 
-File format (read and written with ``cv2.FileStorage``, so OpenCV's own tools read it):
-
-.. code-block:: yaml
-
-    %YAML:1.0
-    ---
-    image_width: 1920
-    image_height: 1080
-    camera_matrix: !!opencv-matrix {rows: 3, cols: 3, dt: d, data: [fx, s, cx, 0, fy, cy, 0, 0, 1]}
-    distortion_coefficients: !!opencv-matrix {rows: 1, cols: 5, dt: d, data: [k1, k2, p1, p2, k3]}
+Calibration files (OpenCV FileStorage, Pose2Sim, ROS, Kalibr) are read and written by
+:mod:`armpose.calibration` (docs/CALIBRATION.md).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-from armpose.errors import CalibrationFileError, InvalidInputError
+from armpose.errors import InvalidInputError
 
 _DISTORTION_SIZES = (0, 4, 5, 8, 12, 14)
 
@@ -112,84 +103,3 @@ class Camera:
             img = img.reshape(p.shape[:-1] + (2,))
             x, y = img[..., 0], img[..., 1]
         return np.stack([self.fx_px * x + self.skew_px * y + self.cx_px, self.fy_px * y + self.cy_px], axis=-1)
-
-    def save(self, path: str | Path) -> None:
-        """Write the OpenCV ``FileStorage`` YAML described in the module docstring."""
-        import cv2
-
-        fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_WRITE)
-        try:
-            fs.write("image_width", int(self.width_px))
-            fs.write("image_height", int(self.height_px))
-            fs.write("camera_matrix", self.matrix)
-            fs.write("distortion_coefficients", np.asarray(self.distortion, dtype=float).reshape(1, -1)
-                     if self.distortion else np.zeros((1, 5)))
-        finally:
-            fs.release()
-
-    @classmethod
-    def load(cls, path: str | Path) -> "Camera":
-        """Read a calibration written by :meth:`save` or by OpenCV's calibration sample."""
-        import cv2
-
-        p = str(path)
-        if not Path(p).is_file():
-            raise CalibrationFileError(p, "<file>", "no such file")
-        fs = cv2.FileStorage(p, cv2.FILE_STORAGE_READ)
-        try:
-            if not fs.isOpened():
-                raise CalibrationFileError(p, "<file>", "OpenCV FileStorage cannot open it")
-            k = fs.getNode("camera_matrix").mat()
-            if k is None or k.shape != (3, 3):
-                raise CalibrationFileError(p, "camera_matrix", "missing or not a 3x3 matrix")
-            dist_node = fs.getNode("distortion_coefficients")
-            dist = dist_node.mat() if not dist_node.empty() else None
-            width = fs.getNode("image_width").real() if not fs.getNode("image_width").empty() else 0
-            height = fs.getNode("image_height").real() if not fs.getNode("image_height").empty() else 0
-        finally:
-            fs.release()
-        coefficients = tuple(np.asarray(dist, dtype=float).ravel()) if dist is not None else ()
-        try:
-            return cls(fx_px=float(k[0, 0]), fy_px=float(k[1, 1]), cx_px=float(k[0, 2]), cy_px=float(k[1, 2]),
-                       skew_px=float(k[0, 1]), distortion=coefficients, width_px=int(width), height_px=int(height))
-        except InvalidInputError as exc:
-            raise CalibrationFileError(p, exc.field, exc.reason) from exc
-
-
-def calibrate_from_images(image_paths: list[str | Path], pattern_size: tuple[int, int],
-                          square_size_m: float) -> tuple[Camera, float]:
-    """Calibrate from images of a planar chessboard (``cv2.calibrateCamera``).
-
-    Args:
-        image_paths: images of the board in varied poses.
-        pattern_size: inner corners per row and column, e.g. ``(9, 6)``.
-        square_size_m: side of one square [m].
-
-    Returns:
-        The camera and the RMS reprojection error [px].
-    """
-    import cv2
-
-    cols, rows = pattern_size
-    board = np.zeros((rows * cols, 3), np.float32)
-    board[:, :2] = np.mgrid[0:cols, 0:rows].T.reshape(-1, 2) * square_size_m
-    object_points, image_points, size = [], [], None
-    for path in image_paths:
-        gray = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
-        if gray is None:
-            raise CalibrationFileError(str(path), "<image>", "cannot read image")
-        found, corners = cv2.findChessboardCorners(gray, pattern_size)
-        if not found:
-            continue
-        corners = cv2.cornerSubPix(gray, corners, (11, 11), (-1, -1),
-                                   (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 30, 1e-3))
-        object_points.append(board)
-        image_points.append(corners)
-        size = gray.shape[::-1]
-    if len(object_points) < 3:
-        raise CalibrationFileError(str(image_paths[0]) if image_paths else "<none>", "<images>",
-                                   f"the chessboard was found in {len(object_points)} image(s); need at least 3")
-    rms, k, dist, _, _ = cv2.calibrateCamera(object_points, image_points, size, None, None)
-    camera = Camera(fx_px=k[0, 0], fy_px=k[1, 1], cx_px=k[0, 2], cy_px=k[1, 2], skew_px=k[0, 1],
-                    distortion=tuple(dist.ravel()), width_px=size[0], height_px=size[1])
-    return camera, float(rms)

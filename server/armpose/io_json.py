@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from armpose.calibration import load_calibration
 from armpose.camera import Camera
 from armpose.errors import InvalidInputError
 from armpose.inputs import SolveOptions
@@ -36,7 +37,7 @@ def parse_request(doc: Any) -> SolveRequest:
     if unknown:
         raise InvalidInputError(sorted(unknown)[0], "unknown field")
     if "camera_file" in obj:
-        camera = Camera.load(_string(obj["camera_file"], "camera_file"))
+        camera = load_calibration(_string(obj["camera_file"], "camera_file")).camera
     else:
         camera = parse_camera(obj.get("camera"), "camera")
     if ("frame" in obj) == ("frames" in obj):

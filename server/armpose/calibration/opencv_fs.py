@@ -79,7 +79,7 @@ def save_filestorage(path: str | Path, camera, extra: dict[str, Any] | None = No
     plus ``extra`` scalars (e.g. ``avg_reprojection_error``)."""
     import cv2
 
-    width, height = _image_size(camera)
+    width, height = camera.width_px, camera.height_px
     fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_WRITE)
     try:
         fs.write("image_width", int(width))
@@ -91,13 +91,6 @@ def save_filestorage(path: str | Path, camera, extra: dict[str, Any] | None = No
             fs.write(key, value)
     finally:
         fs.release()
-
-
-def _image_size(camera) -> tuple[int, int]:
-    """(width, height) [px] of a Camera, whichever spelling its fields have."""
-    width = getattr(camera, "width_px", getattr(camera, "width", 0))
-    height = getattr(camera, "height_px", getattr(camera, "height", 0))
-    return int(width), int(height)
 
 
 def _size(p: str, values: dict) -> tuple[float, float]:

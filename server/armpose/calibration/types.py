@@ -81,9 +81,9 @@ def make_camera(path: str, key: str, K: np.ndarray, distortion=(), image_size_px
                                               f"{K.tolist()}")
     width, height = (int(round(float(v))) for v in image_size_px)
     try:
-        # Positional: the field names gain unit suffixes on main (fx -> fx_px ...).
-        return Camera(float(K[0, 0]), float(K[1, 1]), float(K[0, 2]), float(K[1, 2]), float(K[0, 1]),
-                      tuple(float(v) for v in np.ravel(distortion)), width, height)
+        return Camera(fx_px=float(K[0, 0]), fy_px=float(K[1, 1]), cx_px=float(K[0, 2]), cy_px=float(K[1, 2]),
+                      skew_px=float(K[0, 1]), distortion=tuple(float(v) for v in np.ravel(distortion)),
+                      width_px=width, height_px=height)
     except InvalidInputError as exc:
         raise CalibrationFileError(path, distortion_key if "distortion" in exc.field else key, exc.reason) from None
 
