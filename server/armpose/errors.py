@@ -55,3 +55,12 @@ class CalibrationFileError(ArmPoseError):
         self.field = field
         self.reason = reason
         super().__init__(f"{path}: {field}: {reason}")
+
+
+class DependencyMissingError(ArmPoseError):
+    """An optional component (e.g. the MediaPipe detector) is not installed or not usable."""
+
+    def __init__(self, component: str, reason: str) -> None:
+        self.component = component
+        self.reason = reason
+        super().__init__(f"{component}: {reason}")

@@ -203,12 +203,13 @@ def _mediapipe(doc: Any, source: str, image_size_px: tuple[int, int] | None) -> 
             number = entry.get("frame_id", i) if isinstance(entry, dict) else None
             if not isinstance(number, int):
                 raise InvalidInputError(f"{source}: [{i}].frame_id", f"must be an integer, got {number!r}")
-            frames.append(RawFrame(_landmarks(entry.get("landmarks"), f"{source}: [{i}]", image_size_px), number))
+            frames.append(RawFrame(landmark_detections(entry.get("landmarks"), f"{source}: [{i}]", image_size_px), number))
         return Decoded(frames, "blazepose33")
-    return Decoded([RawFrame(_landmarks(doc, source, image_size_px))], "blazepose33")
+    return Decoded([RawFrame(landmark_detections(doc, source, image_size_px))], "blazepose33")
 
 
-def _landmarks(doc: Any, source: str, image_size_px: tuple[int, int] | None) -> list[Detection]:
+def landmark_detections(doc: Any, source: str, image_size_px: tuple[int, int] | None) -> list[Detection]:
+    """Detections from MediaPipe-style normalised landmarks (one list per person)."""
     marks = doc.get("landmarks", doc.get("pose_landmarks")) if isinstance(doc, dict) else doc
     if not isinstance(marks, list):
         raise InvalidInputError(f"{source}: landmarks", "must be a list of {x, y, visibility} objects")

@@ -94,18 +94,29 @@ def read_body_tracks(paths: str | Path | Iterable[str | Path], skeleton: str | N
         for raw in decoded.frames:
             number = frame_number(path) if per_image else raw.number
             frames.append((number, raw.detections, str(path)))
-    layout = _layout(frames, skeleton, named)
+    if skeleton is None and len(named) == 1:
+        skeleton = next(iter(named))
+    source = str(files[0]) if len(files) == 1 else f"{files[0]} … ({len(files)} files)"
+    return tracks_from_frames(frames, skeleton, person, image_size_px, source, min_confidence=min_confidence,
+                              fps=fps)
+
+
+def tracks_from_frames(frames: list[tuple[int | None, list[Detection], str]], skeleton: str | None,
+                       person: int | None, image_size_px: tuple[int, int] | None, source: str, *,
+                       min_confidence: float = 0.0, fps: float | None = None) -> list[BodyTrack]:
+    """Tracks from decoded frames ``(frame number or None, detections, source)``; the
+    second half of :func:`read_body_tracks`, shared with the video detector."""
+    layout = _layout(frames, skeleton)
     numbers = [n for n, _, _ in frames]
     if None not in numbers and len(set(numbers)) == len(numbers):
         order = sorted(range(len(frames)), key=lambda i: numbers[i])
-        frame_index = np.array([numbers[i] for i in order])
+        frame_index = np.array([numbers[i] for i in order], dtype=np.int64)
     else:  # some name has no number, or two sources share one: keep the file order
         order, frame_index = list(range(len(frames))), np.arange(len(frames))
     frames = [frames[i] for i in order]
     people = [[_canonical(d, layout, min_confidence) for d in dets] for _, dets, _ in frames]
     groups = _groups(frames, people)
     timestamps = frame_index / fps if fps else None
-    source = str(files[0]) if len(files) == 1 else f"{files[0]} … ({len(files)} files)"
     tracks = []
     for pid, members in groups:
         pts = np.full((len(frames), len(layout.joints), 2), np.nan)
@@ -131,10 +142,8 @@ def _read(path: Path, fmt: str | None, image_size_px) -> Decoded:
     return decode(doc, fmt, str(path), image_size_px)
 
 
-def _layout(frames, skeleton: str | None, named: set[str]) -> Skeleton:
+def _layout(frames, skeleton: str | None) -> Skeleton:
     """The one layout of every detection (checked), from the argument, metadata or count."""
-    if skeleton is None and len(named) == 1:
-        skeleton = next(iter(named))
     layout = None
     for _, dets, source in frames:
         for k, d in enumerate(dets):
