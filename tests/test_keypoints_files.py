@@ -255,3 +255,16 @@ def test_mixed_point_counts_are_refused(tmp_path):
 def test_missing_input_path():
     with pytest.raises(InvalidInputError, match="no such file or folder"):
         read_body_tracks("/nonexistent/keypoints")
+
+
+def test_cli_camera_from_a_multi_camera_file_goes_inline():
+    calib = DATA / "pose2sim" / "Calib_scene.toml"
+    out = _cli("keypoints", "auto", HALPE, "--camera-file", calib, "--scale-free")
+    assert out.returncode == 2 and "4 cameras" in out.stderr and len(out.stderr.strip().splitlines()) == 1
+    out = _cli("keypoints", "auto", HALPE, "--camera-file", calib, "--camera-name", "int_cam03_img", "--scale-free")
+    assert out.returncode == 0, out.stderr
+    request = json.loads(out.stdout)
+    assert request["camera"]["fx_px"] == 1678.7524092974595 and len(request["camera"]["distortion"]) == 4
+    solved = subprocess.run([sys.executable, "-m", "armpose.cli", "solve", "-"], input=out.stdout,
+                            capture_output=True, text=True, timeout=120)
+    assert solved.returncode == 0, solved.stderr

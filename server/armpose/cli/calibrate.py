@@ -44,8 +44,7 @@ def run(args) -> int:
         if view.used:
             print(f"{name}: {view.error_px:.3f} px")
         else:
-            err = f" ({view.error_px:.3f} px)" if view.error_px is not None else ""
-            print(f"{name}: refused: {view.reason}{err}")
+            print(f"{name}: refused: {view.reason}")
     used = sum(v.used for v in result.views)
     save_calibration(args.out, result.camera, {"avg_reprojection_error": result.rms_px, "views_used": used})
     k = result.camera.matrix

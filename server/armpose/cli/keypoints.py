@@ -22,11 +22,13 @@ def register(sub) -> None:
     p.add_argument("--min-confidence", type=float, default=0.0,
                    help="a keypoint scored at or below this is absent (default 0)")
     cam = p.add_mutually_exclusive_group(required=True)
-    cam.add_argument("--camera-file", help="OpenCV FileStorage calibration (README: Calibration files)")
+    cam.add_argument("--camera-file", help="calibration file: OpenCV FileStorage, Pose2Sim Calib.toml, ROS "
+                                           "camera_info, Kalibr camchain (docs/CALIBRATION.md)")
     cam.add_argument("--camera", nargs=4, type=float, metavar=("FX", "FY", "CX", "CY"), help="pinhole intrinsics [px]")
     depth = p.add_mutually_exclusive_group(required=True)
     depth.add_argument("--shoulder-depth-m", type=float, help="the shoulder's distance along the optical axis [m]")
     depth.add_argument("--scale-free", action="store_true", help="depth 1; give lengths in the same unit")
+    p.add_argument("--camera-name", help="camera name or index in a multi-camera --camera-file (Pose2Sim, Kalibr)")
     p.add_argument("--side", choices=["right", "left"], default="right", help="the person's arm (default right)")
     p.add_argument("--person", type=int, default=0,
                    help="person id: the file's person_id / track_id, else the tracker's by first appearance (default 0)")
@@ -39,8 +41,11 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    calibrated = None
     if args.camera_file:  # fail first, naming the file and key, before reading any keypoint
-        load_calibration(args.camera_file)
+        calibrated = load_calibration(args.camera_file, args.camera_name)
+    elif args.camera_name is not None:
+        raise InvalidInputError("camera_name", "needs --camera-file")
     frames, refused = frames_from_files(args.inputs, args.format, args.side, args.person, args.fps,
                                         tuple(args.image_size) if args.image_size else None,
                                         skeleton=args.skeleton, min_confidence=args.min_confidence)
@@ -56,11 +61,16 @@ def run(args) -> int:
                 raise InvalidInputError("shoulder_depth_m", f"must be > 0, got {args.shoulder_depth_m!r}")
             frame["shoulder"]["depth_m"] = args.shoulder_depth_m
     request = {"side": args.side, "frames": frames}
-    if args.camera_file:
+    if calibrated is not None and args.camera_name is None:
         request["camera_file"] = str(Path(args.camera_file).resolve())
+    elif calibrated is not None:  # one camera of several: its intrinsics inline
+        c = calibrated.camera
+        request["camera"] = {"fx_px": c.fx_px, "fy_px": c.fy_px, "cx_px": c.cx_px, "cy_px": c.cy_px,
+                             "skew_px": c.skew_px, "distortion": list(c.distortion), "width_px": c.width_px,
+                             "height_px": c.height_px}
     else:
         fx, fy, cx, cy = args.camera
-        request["camera"] = {"fx": fx, "fy": fy, "cx": cx, "cy": cy}
+        request["camera"] = {"fx_px": fx, "fy_px": fy, "cx_px": cx, "cy_px": cy}
     for key in ("upper_arm_m", "forearm_m"):
         if getattr(args, key) is not None:
             request[key] = getattr(args, key)

@@ -51,7 +51,7 @@ def _coco_like(n_points: int, name: str, description: str) -> Skeleton:
     return Skeleton(name, n_points, index, description)
 
 
-_HALPE = _coco_like(26, "halpe26", "AlphaPose / RTMPose HALPE_26 (Pose2Sim >= 0.9 default)")
+_HALPE = _coco_like(26, "halpe26", "AlphaPose / RTMPose HALPE_26 (Pose2Sim 0.10 default)")
 _HALPE.index.update({"neck": 18, "mid_hip": 19})
 
 SKELETONS: dict[str, Skeleton] = {s.name: s for s in (
