@@ -12,3 +12,24 @@ def assert_close(actual, expected, tol: float, what: str = "") -> None:
     worst = float(diff.max()) if diff.size else 0.0
     assert a.shape == e.shape and worst <= tol, (
         f"{what}: |difference| {worst:.3e} > {tol:.1e}\n actual:   {a.tolist()}\n expected: {e.tolist()}")
+
+
+def run_cli(args, capsys, stdin_text: str | None = None) -> tuple[int, str, str]:
+    """``armpose ARGS`` in this process (faster than a subprocess): (exit code, stdout, stderr)."""
+    import io
+    import sys
+
+    from armpose.cli import main
+
+    capsys.readouterr()
+    old_stdin = sys.stdin
+    if stdin_text is not None:
+        sys.stdin = io.StringIO(stdin_text)
+    try:
+        code = main([str(a) for a in args])
+    except SystemExit as exc:  # argparse's own errors
+        code = int(exc.code or 0)
+    finally:
+        sys.stdin = old_stdin
+    out = capsys.readouterr()
+    return code, out.out, out.err

@@ -4,8 +4,6 @@ with a known camera, and the refusal of bad views."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +11,7 @@ import pytest
 
 from armpose import CalibrationFileError, Camera, InvalidInputError
 from armpose.calibration import BoardSpec, calibrate_from_images, load_calibration
+from helpers import run_cli
 
 DATA = Path(__file__).parent / "data" / "opencv"
 IMAGES = sorted(DATA.glob("left0*.jpg"))
@@ -32,17 +31,16 @@ def test_opencv_chessboard_images_match_opencvs_own_calibration():
     assert abs(k[0, 2] - ref[0, 2]) < 5 and abs(k[1, 2] - ref[1, 2]) < 5
 
 
-def test_cli_calibrate_reports_every_image_and_writes_a_loadable_file(tmp_path):
+def test_cli_calibrate_reports_every_image_and_writes_a_loadable_file(tmp_path, capsys):
     import cv2
 
     blank = tmp_path / "blank.png"
     cv2.imwrite(str(blank), np.full((480, 640), 200, np.uint8))
     out_file = tmp_path / "cal.yaml"
-    out = subprocess.run([sys.executable, "-m", "armpose.cli", "calibrate", *map(str, IMAGES), str(blank),
-                          "--cols", "9", "--rows", "6", "--square-m", "0.025", "--out", str(out_file)],
-                         capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, out.stderr
-    lines = out.stdout.strip().splitlines()
+    code, out, err = run_cli(["calibrate", *IMAGES, blank, "--cols", "9", "--rows", "6", "--square-m", "0.025",
+                              "--out", out_file], capsys)
+    assert code == 0, err
+    lines = out.strip().splitlines()
     assert len(lines) == len(IMAGES) + 2
     assert "blank.png: refused: chessboard of 9x6 inner corners not found" in lines
     assert any(line.startswith("left02.jpg: refused: reprojection error") for line in lines)
@@ -115,16 +113,15 @@ def test_bad_boards_name_the_field(args, key):
     (["--square-m", "0.025", "--max-error-px", "0"], "max_error_px"),
     (["--square-m", "0.025", "--board", "charuco"], "marker_m"),
 ])
-def test_cli_bad_input_is_one_line_exit_2(tmp_path, extra, needle):
-    out = subprocess.run([sys.executable, "-m", "armpose.cli", "calibrate", str(IMAGES[0]), "--cols", "9", "--rows", "6",
-                          *extra, "--out", str(tmp_path / "c.yaml")], capture_output=True, text=True, timeout=120)
-    assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1 and needle in out.stderr, out.stderr
+def test_cli_bad_input_is_one_line_exit_2(tmp_path, capsys, extra, needle):
+    code, _, err = run_cli(["calibrate", IMAGES[0], "--cols", "9", "--rows", "6", *extra, "--out", tmp_path / "c.yaml"],
+                           capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and needle in err, err
 
 
-def test_cli_unreadable_image_names_it(tmp_path):
+def test_cli_unreadable_image_names_it(tmp_path, capsys):
     bad = tmp_path / "broken.jpg"
     bad.write_bytes(b"not a jpeg")
-    out = subprocess.run([sys.executable, "-m", "armpose.cli", "calibrate", str(bad), "--cols", "9", "--rows", "6",
-                          "--square-m", "0.025", "--out", str(tmp_path / "c.yaml")], capture_output=True, text=True,
-                         timeout=120)
-    assert out.returncode == 2 and "broken.jpg" in out.stderr and len(out.stderr.strip().splitlines()) == 1
+    code, _, err = run_cli(["calibrate", bad, "--cols", "9", "--rows", "6", "--square-m", "0.025",
+                            "--out", tmp_path / "c.yaml"], capsys)
+    assert code == 2 and "broken.jpg" in err and len(err.strip().splitlines()) == 1

@@ -4,8 +4,6 @@ have them (tests/data/SOURCES.md) — and every bad file naming its key."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +11,7 @@ import pytest
 
 from armpose import CalibrationFileError, Camera
 from armpose.calibration import load_calibration, save_calibration
-from helpers import assert_close
+from helpers import assert_close, run_cli
 
 DATA = Path(__file__).parent / "data"
 POSE2SIM = DATA / "pose2sim" / "Calib_scene.toml"
@@ -211,12 +209,12 @@ def test_every_bad_file_names_the_file_and_key(tmp_path, name, text, key):
 
 
 @pytest.mark.parametrize("name, text, key", [BAD_FILES[1], BAD_FILES[11], BAD_FILES[15]])
-def test_cli_prints_one_line_and_exits_2_on_a_bad_calibration(tmp_path, name, text, key):
+def test_cli_prints_one_line_and_exits_2_on_a_bad_calibration(tmp_path, capsys, name, text, key):
     path = tmp_path / name
     path.write_text(text)
     (tmp_path / "f_1.json").write_text('{"people": []}')
-    out = subprocess.run([sys.executable, "-m", "armpose.cli", "keypoints", "openpose", str(tmp_path / "f_1.json"),
-                          "--camera-file", str(path), "--scale-free"], capture_output=True, text=True, timeout=120)
-    assert out.returncode == 2, out.stderr
-    lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1 and key in lines[0] and name in lines[0], out.stderr
+    code, _, err = run_cli(["keypoints", "openpose", tmp_path / "f_1.json", "--camera-file", path, "--scale-free"],
+                           capsys)
+    assert code == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and key in lines[0] and name in lines[0], err

@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import itertools
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +16,7 @@ from hypothesis import strategies as st
 from armpose import InvalidInputError
 from armpose.keypoints import SKELETONS, read_body_tracks, skeleton_for, skeleton_named
 from armpose.keypoints.tracking import assign
+from helpers import run_cli
 
 DATA = Path(__file__).parent / "data"
 BODY25B = DATA / "pose2sim" / "body25b"
@@ -25,9 +24,10 @@ HALPE = DATA / "pose2sim" / "halpe26"
 MMPOSE = DATA / "mmpose"
 
 
-def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "armpose.cli", *map(str, args)], capture_output=True, text=True,
-                          timeout=120)
+@pytest.fixture
+def cli(capsys):
+    """``cli("keypoints", ...)`` -> (exit code, stdout, stderr), in this process."""
+    return lambda *args, stdin=None: run_cli(args, capsys, stdin)
 
 
 def _raw(path: Path, person: int) -> np.ndarray:
@@ -96,7 +96,8 @@ def test_pose2sim_halpe26_detected_by_count():
     assert track.skeleton == "halpe26" and list(track.frame_index) == [1, 2, 3, 4, 5, 6]
     assert track.timestamps_s == pytest.approx(np.arange(1, 7) / 30)
     raw = _raw(HALPE / "frame_00001.json", 0)
-    assert np.array_equal(track.point("neck")[0], raw[18, :2]) and np.array_equal(track.point("mid_hip")[0], raw[19, :2])
+    assert np.array_equal(track.point("neck")[0], raw[18, :2])
+    assert np.array_equal(track.point("mid_hip")[0], raw[19, :2])
     # HALPE's hip centre (detected on its own) lies near the middle of its two hips.
     hips = (track.point("left_hip") + track.point("right_hip")) / 2
     width = np.linalg.norm(track.point("left_hip") - track.point("right_hip"), axis=1)
@@ -200,25 +201,24 @@ def test_mediapipe_landmarks(tmp_path):
     assert np.isnan(track.point("right_elbow")).all()
 
 
-def test_cli_refuses_pose2sim_body25b_without_skeleton_and_solves_with_it():
-    out = _cli("keypoints", "openpose", BODY25B, "--camera", "1400", "1400", "540", "960", "--scale-free")
-    assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1 and "--skeleton" in out.stderr
-    out = _cli("keypoints", "openpose", BODY25B, "--skeleton", "body25b", "--camera", "1400", "1400", "540", "960",
-               "--scale-free", "--side", "left")
-    assert out.returncode == 0, out.stderr
-    frames = json.loads(out.stdout)["frames"]
+def test_cli_refuses_pose2sim_body25b_without_skeleton_and_solves_with_it(cli):
+    code, out, err = cli("keypoints", "openpose", BODY25B, "--camera", "1400", "1400", "540", "960", "--scale-free")
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "--skeleton" in err
+    code, out, err = cli("keypoints", "openpose", BODY25B, "--skeleton", "body25b", "--camera", "1400", "1400",
+                         "540", "960", "--scale-free", "--side", "left")
+    assert code == 0, err
+    frames = json.loads(out)["frames"]
     raw = _raw(BODY25B / "cam01.0003.json", 0)
     assert len(frames) == 6 and frames[3]["elbow_px"] == raw[7, :2].tolist()  # BODY_25B LElbow = 7
-    solved = subprocess.run([sys.executable, "-m", "armpose.cli", "solve", "-"], input=out.stdout,
-                            capture_output=True, text=True, timeout=120)
-    assert solved.returncode == 0, solved.stderr
+    code, _, err = cli("solve", "-", stdin=out)
+    assert code == 0, err
 
 
-def test_cli_refuses_frames_whose_arm_is_absent_with_a_reason():
-    out = _cli("keypoints", "openpose", BODY25B, "--skeleton", "body25b", "--person", "1", "--side", "right",
-               "--camera", "1400", "1400", "540", "960", "--scale-free")
-    assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1
-    assert "right shoulder absent" in out.stderr
+def test_cli_refuses_frames_whose_arm_is_absent_with_a_reason(cli):
+    code, out, err = cli("keypoints", "openpose", BODY25B, "--skeleton", "body25b", "--person", "1", "--side",
+                         "right", "--camera", "1400", "1400", "540", "960", "--scale-free")
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "right shoulder absent" in err
 
 
 BAD = [
@@ -257,14 +257,37 @@ def test_missing_input_path():
         read_body_tracks("/nonexistent/keypoints")
 
 
-def test_cli_camera_from_a_multi_camera_file_goes_inline():
+def test_cli_camera_from_a_multi_camera_file_goes_inline(cli):
     calib = DATA / "pose2sim" / "Calib_scene.toml"
-    out = _cli("keypoints", "auto", HALPE, "--camera-file", calib, "--scale-free")
-    assert out.returncode == 2 and "4 cameras" in out.stderr and len(out.stderr.strip().splitlines()) == 1
-    out = _cli("keypoints", "auto", HALPE, "--camera-file", calib, "--camera-name", "int_cam03_img", "--scale-free")
-    assert out.returncode == 0, out.stderr
-    request = json.loads(out.stdout)
+    code, out, err = cli("keypoints", "auto", HALPE, "--camera-file", calib, "--scale-free")
+    assert code == 2 and "4 cameras" in err and len(err.strip().splitlines()) == 1
+    code, out, err = cli("keypoints", "auto", HALPE, "--camera-file", calib, "--camera-name", "int_cam03_img",
+                         "--scale-free")
+    assert code == 0, err
+    request = json.loads(out)
     assert request["camera"]["fx_px"] == 1678.7524092974595 and len(request["camera"]["distortion"]) == 4
-    solved = subprocess.run([sys.executable, "-m", "armpose.cli", "solve", "-"], input=out.stdout,
-                            capture_output=True, text=True, timeout=120)
-    assert solved.returncode == 0, solved.stderr
+    code, _, err = cli("solve", "-", stdin=out)
+    assert code == 0, err
+
+
+@pytest.mark.parametrize("extra, needle", [
+    (["--skeleton", "nope"], "unknown skeleton 'nope'"),
+    (["--skeleton", "halpe26"], "skeleton halpe26 has 26"),
+    (["--skeleton", "body25b", "--min-confidence", "1.5"], "min_confidence"),
+    (["--skeleton", "body25b", "--person", "9"], "no person 9"),
+    (["--skeleton", "body25b", "--fps", "0"], "fps"),
+    (["--skeleton", "body25b", "--camera-name", "cam01"], "camera_name: needs --camera-file"),
+])
+def test_cli_bad_options_are_one_line_exit_2(cli, extra, needle):
+    code, out, err = cli("keypoints", "openpose", BODY25B, "--camera", "1400", "1400", "540", "960", "--scale-free",
+                         *extra)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and needle in err, err
+
+
+def test_cli_mediapipe_without_image_size_and_missing_input(cli, tmp_path):
+    (tmp_path / "m_0.json").write_text(json.dumps([{"x": 0.5, "y": 0.5, "visibility": 1.0}] * 33))
+    code, out, err = cli("keypoints", "mediapipe", tmp_path, "--camera", "1400", "1400", "540", "960", "--scale-free")
+    assert code == 2 and "--image-size" in err and len(err.strip().splitlines()) == 1
+    code, out, err = cli("keypoints", "auto", tmp_path / "none", "--camera", "1400", "1400", "540", "960",
+                         "--scale-free")
+    assert code == 2 and "no such file or folder" in err
