@@ -112,9 +112,10 @@ def test_bad_boards_name_the_field(args, key):
     (["--square-m", "0"], "square_m"),
     (["--square-m", "0.025", "--max-error-px", "0"], "max_error_px"),
     (["--square-m", "0.025", "--board", "charuco"], "marker_m"),
+    (["--square-m", "0.025", "--out", "/nonexistent/c.yaml"], "out: /nonexistent/c.yaml: no such folder"),
 ])
 def test_cli_bad_input_is_one_line_exit_2(tmp_path, capsys, extra, needle):
-    code, _, err = run_cli(["calibrate", IMAGES[0], "--cols", "9", "--rows", "6", *extra, "--out", tmp_path / "c.yaml"],
+    code, _, err = run_cli(["calibrate", IMAGES[0], "--cols", "9", "--rows", "6", "--out", tmp_path / "c.yaml", *extra],
                            capsys)
     assert code == 2 and len(err.strip().splitlines()) == 1 and needle in err, err
 

@@ -25,10 +25,11 @@ def _fs_text(matrix_key: str, dist_key: str, size: str, extra: str = "") -> str:
             f"   data: {list(CAM.distortion)}\n{extra}")
 
 
-def test_filestorage_round_trip_and_opencv_reads_it(tmp_path):
+@pytest.mark.parametrize("name", ["calib.yaml", "calib.xml", "calib.json"])
+def test_filestorage_round_trip_and_opencv_reads_it(tmp_path, name):
     import cv2
 
-    path = tmp_path / "calib.yaml"
+    path = tmp_path / name
     save_calibration(path, CAM)
     cal = load_calibration(path)
     assert cal.camera == CAM and cal.R_camera_world is None and cal.t_camera_world_m is None
@@ -206,6 +207,11 @@ def test_every_bad_file_names_the_file_and_key(tmp_path, name, text, key):
         load_calibration(path, 1 if name == "u.yaml" else None)
     assert info.value.field == key, str(info.value)
     assert str(path) in str(info.value) and "\n" not in str(info.value)
+
+
+def test_save_into_a_missing_folder_names_the_file(tmp_path):
+    with pytest.raises(CalibrationFileError, match="no such folder"):
+        save_calibration(tmp_path / "nope" / "c.yaml", CAM)
 
 
 @pytest.mark.parametrize("name, text, key", [BAD_FILES[1], BAD_FILES[11], BAD_FILES[15]])

@@ -13,7 +13,7 @@ from armpose.errors import CalibrationFileError
 
 
 def load_calibration(path: str | Path, camera: str | int | None = None) -> CalibratedCamera:
-    """Read a camera from an OpenCV FileStorage (YAML/XML), Pose2Sim ``Calib.toml``, ROS
+    """Read a camera from an OpenCV FileStorage (YAML/XML/JSON), Pose2Sim ``Calib.toml``, ROS
     ``camera_info`` YAML or Kalibr camchain YAML file, recognised by content.
 
     Args:
@@ -33,7 +33,8 @@ def load_calibration(path: str | Path, camera: str | int | None = None) -> Calib
         raise CalibrationFileError(p, "<file>", f"cannot read: {exc}") from None
     if p.lower().endswith(".toml") or head.startswith("["):
         return load_pose2sim(p, camera)
-    if head.startswith("%YAML") or head.startswith("<?xml") or "!!opencv-matrix" in head or p.lower().endswith(".xml"):
+    if (head.startswith(("%YAML", "<?xml")) or "!!opencv-matrix" in head or '"opencv-matrix"' in head
+            or p.lower().endswith((".xml", ".json"))):
         return _single(load_filestorage(p), camera)
     doc = _yaml(p)
     if is_camchain(doc):

@@ -1,4 +1,4 @@
-"""OpenCV ``FileStorage`` calibration files (YAML or XML), read and written.
+"""OpenCV ``FileStorage`` calibration files (YAML, XML or JSON), read and written.
 
 Read: ``camera_matrix`` or ``cameraMatrix`` (3x3), ``distortion_coefficients`` or
 ``distCoeffs`` (0, 4, 5, 8, 12 or 14 values), the image size as ``image_width`` /
@@ -80,7 +80,11 @@ def save_filestorage(path: str | Path, camera, extra: dict[str, Any] | None = No
     import cv2
 
     width, height = camera.width_px, camera.height_px
+    if not Path(path).parent.is_dir():
+        raise CalibrationFileError(str(path), "<file>", "cannot write: no such folder")
     fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_WRITE)
+    if not fs.isOpened():
+        raise CalibrationFileError(str(path), "<file>", "cannot write it")
     try:
         fs.write("image_width", int(width))
         fs.write("image_height", int(height))

@@ -54,8 +54,6 @@ def load_camera_info(path: str, doc: dict) -> CalibratedCamera:
         raise CalibrationFileError(path, "distortion_model", f"{model!r} is not supported (armpose.Camera has "
                                                              f"OpenCV's model: {', '.join(SUPPORTED_MODELS[:2])})")
     coefficients = number_list(path, dist_key, dist if dist is not None else [], (0, 4, 5, 8, 12, 14))
-    if len(coefficients) and not coefficients.any():
-        coefficients = coefficients[:0]
     size = (number_list(path, w_key, doc.get(w_key, 0), (1,))[0], number_list(path, h_key, doc.get(h_key, 0), (1,))[0])
     return CalibratedCamera(make_camera(path, "camera_matrix" if w_key == "image_width" else "K", K, coefficients, size),
                             name=str(doc.get("camera_name", "")), source=path)

@@ -28,6 +28,8 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    if not Path(args.out).parent.is_dir():  # before the work, not after
+        raise InvalidInputError("out", f"{args.out}: no such folder")
     images: list[Path] = []
     for name in args.images:
         path = Path(name)
