@@ -291,3 +291,34 @@ def test_cli_mediapipe_without_image_size_and_missing_input(cli, tmp_path):
     code, out, err = cli("keypoints", "auto", tmp_path / "none", "--camera", "1400", "1400", "540", "960",
                          "--scale-free")
     assert code == 2 and "no such file or folder" in err
+
+
+def test_ultralytics_json_reads_like_mmpose(tmp_path):
+    inst = json.loads((MMPOSE / "per_image" / "000000040083.json").read_text())
+    yolo = [{"name": "person", "class": 0, "confidence": 0.9, "track_id": 4 + k,
+             "keypoints": {"x": [x for x, _ in i["keypoints"]], "y": [y for _, y in i["keypoints"]],
+                           "visible": i["keypoint_scores"]}} for k, i in enumerate(inst)]
+    (tmp_path / "y_1.json").write_text(json.dumps(yolo))
+    ours = read_body_tracks(tmp_path, skeleton="coco17")
+    mm = read_body_tracks(MMPOSE / "per_image" / "000000040083.json", skeleton="coco17")
+    assert [t.person_id for t in ours] == [4 + k for k in range(len(inst))]
+    assert all(np.array_equal(a.points_px, b.points_px, equal_nan=True) for a, b in zip(ours, mm))
+    (tmp_path / "y_1.json").write_text(json.dumps([{"keypoints": {"x": [1.0], "y": []}}]))
+    with pytest.raises(InvalidInputError, match="one length"):
+        read_body_tracks(tmp_path, skeleton="coco17")
+
+
+def test_the_docs_table_is_the_code_table():
+    """docs/KEYPOINTS.md's skeleton table says what SKELETONS holds."""
+    from armpose.body2d import JOINTS
+
+    lines = (Path(__file__).parents[1] / "docs" / "KEYPOINTS.md").read_text().splitlines()
+    rows = {}
+    for line in lines:
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 3 + len(JOINTS) and cells[0].startswith("`"):
+            rows[cells[0].strip("`")] = (int(cells[1]), cells[3:])
+    assert set(rows) == set(SKELETONS)
+    for name, (n, cells) in rows.items():
+        s = SKELETONS[name]
+        assert n == s.n_points and cells == [str(s.index.get(j, "–")) for j in JOINTS], name

@@ -6,7 +6,8 @@ Formats (``fmt``; ``None`` = recognised from the document's shape):
   [x, y, c, …]}]}`` (OpenPose ``--write_json``, Pose2Sim, RTMLib's OpenPose-style output).
   ``person_id`` ``-1`` (or ``[-1]``) means "not tracked".
 - ``mmpose``: MMPose / RTMPose / YOLO-pose style instances ``{"keypoints": [[x, y], …] or
-  [x, y, v, …], "keypoint_scores": [...], "track_id"?}`` as
+  [x, y, v, …], "keypoint_scores": [...], "track_id"?}`` (or Ultralytics'
+  ``Results.to_json()``: ``"keypoints": {"x": [...], "y": [...], "visible": [...]}``) as
   * a per-image file: a list of instances (``MMPoseInferencer(pred_out_dir=…)`` on images),
     or ``{"predictions": [[instance, …], …]}`` (one list per image, the inferencer's result),
   * a per-video file: ``[{"frame_id": k, "instances": [...]}, …]`` (the inferencer on a video),
@@ -171,6 +172,8 @@ def _instances(items: Any, where: str) -> list[Detection]:
         key = f"{where}[{k}].keypoints"
         if not isinstance(p, dict) or "keypoints" not in p:
             raise InvalidInputError(key, "missing")
+        if isinstance(p["keypoints"], dict):  # Ultralytics YOLO-pose to_json(): {x: [...], y: [...], visible: [...]}
+            p = _ultralytics(p, key)
         try:
             raw = np.asarray(p["keypoints"], dtype=float)
         except (TypeError, ValueError) as exc:
@@ -194,6 +197,18 @@ def _instances(items: Any, where: str) -> list[Detection]:
         pid = next((p[key2] for key2 in ("track_id", "person_id") if key2 in p), None)
         out.append(Detection(raw[:, :2], scores, _person_id(pid, f"{where}[{k}]")))
     return out
+
+
+def _ultralytics(p: dict, key: str) -> dict:
+    kp = p["keypoints"]
+    if not all(isinstance(kp.get(c), list) for c in ("x", "y")):
+        raise InvalidInputError(key, "a keypoints object needs lists 'x' and 'y' (and 'visible')")
+    xs, ys = kp["x"], kp["y"]
+    scores = kp.get("visible")
+    if scores is None or len(xs) != len(ys) or len(scores) != len(xs):
+        raise InvalidInputError(key, "x, y and visible must be lists of one length")
+    return {"keypoints": [[x, y] for x, y in zip(xs, ys)], "keypoint_scores": scores,
+            **{k: p[k] for k in ("track_id",) if k in p}}
 
 
 def _mediapipe(doc: Any, source: str, image_size_px: tuple[int, int] | None) -> Decoded:
