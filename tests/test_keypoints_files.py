@@ -322,3 +322,11 @@ def test_the_docs_table_is_the_code_table():
     for name, (n, cells) in rows.items():
         s = SKELETONS[name]
         assert n == s.n_points and cells == [str(s.index.get(j, "–")) for j in JOINTS], name
+
+
+def test_one_image_instances_object_takes_the_file_number(tmp_path):
+    inst = json.loads((MMPOSE / "per_image" / "000000000785.json").read_text())
+    for k in (12, 3):
+        (tmp_path / f"img_{k}.json").write_text(json.dumps({"instances": inst}))
+    (track,) = read_body_tracks(tmp_path, skeleton="coco17")
+    assert list(track.frame_index) == [3, 12]

@@ -146,6 +146,8 @@ def _mmpose(doc: Any, source: str) -> Decoded:
         else:
             frames = [RawFrame(_instances(preds, f"{source}: predictions"))]
         return Decoded(frames, skeleton)
+    if isinstance(doc, dict) and "instances" in doc and "frame_id" not in doc:  # one image: {"instances": [...]}
+        return Decoded([RawFrame(_instances(doc["instances"], f"{source}: instances"))], skeleton)
     if isinstance(doc, dict) and ("instances" in doc or "keypoints" in doc):
         doc = [doc]  # one frame of a video file, or one instance
     if not isinstance(doc, list):
