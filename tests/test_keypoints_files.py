@@ -330,3 +330,18 @@ def test_one_image_instances_object_takes_the_file_number(tmp_path):
         (tmp_path / f"img_{k}.json").write_text(json.dumps({"instances": inst}))
     (track,) = read_body_tracks(tmp_path, skeleton="coco17")
     assert list(track.frame_index) == [3, 12]
+
+
+def test_cli_names_refused_frames_on_stderr_and_counts_the_rest(cli, tmp_path):
+    doc = json.loads((HALPE / "frame_00001.json").read_text())
+    for k in range(14):
+        flat = doc["people"][0]["pose_keypoints_2d"]
+        if k >= 2:
+            flat = flat[:18] + [0.0, 0.0, 0.0] + flat[21:]  # HALPE right shoulder (6) undetected
+        (tmp_path / f"f_{k}.json").write_text(json.dumps({"people": [{"pose_keypoints_2d": flat}]}))
+    code, out, err = cli("keypoints", "auto", tmp_path, "--camera", "1400", "1400", "540", "960", "--scale-free")
+    assert code == 0 and len(json.loads(out)["frames"]) == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 11 and lines[0].endswith("refused frame 2: right shoulder absent (confidence 0 or below the "
+                                                  "threshold)")
+    assert lines[-1] == "armpose keypoints: refused 2 more frame(s) (shoulder, elbow or wrist absent)"

@@ -12,6 +12,9 @@ from armpose.errors import InvalidInputError
 from armpose.keypoints import FORMATS, SKELETONS, frames_from_files
 
 
+MAX_REASONS = 10  # refused frames named one per line on stderr; the rest counted
+
+
 def register(sub) -> None:
     p = sub.add_parser("keypoints", help="convert pose-estimator JSON (OpenPose, MMPose, MediaPipe) to a solve request")
     p.add_argument("format", choices=FORMATS, help="file format (coco17 = MMPose files in COCO-17; auto = recognise)")
@@ -78,6 +81,9 @@ def run(args) -> int:
         request["options"] = {"pixel_sigma_px": args.sigma_px}
     json.dump(request, sys.stdout)
     sys.stdout.write("\n")
-    for reason in refused:
+    for reason in refused[:MAX_REASONS]:
         print(f"armpose keypoints: refused {reason}", file=sys.stderr)
+    if len(refused) > MAX_REASONS:
+        print(f"armpose keypoints: refused {len(refused) - MAX_REASONS} more frame(s) (shoulder, elbow or wrist absent)",
+              file=sys.stderr)
     return 0
