@@ -48,13 +48,12 @@ CHANNEL_OPTIONS = [("grpc.max_receive_message_length", MAX_BYTES), ("grpc.max_se
 
 
 def _data(n: int, seed: int = 0):
+    """A synthetic gesture of ``n`` frames: spec, scene, timestamps, noisy elbow and wrist pixels."""
     rng = np.random.default_rng(seed)
-    spec = load_model()
-    scene = random_scene(rng)
+    spec, scene = load_model(), random_scene(rng)
     t, q = gesture_sequence(rng, spec, n)
-    e, w = scene.points_in_camera(spec, q)
-    cam = scene.camera
-    return spec, scene, t, add_noise(rng, cam.project(e), 1.0), add_noise(rng, cam.project(w), 1.0)
+    elbow_px, wrist_px = (add_noise(rng, scene.camera.project(p), 1.0) for p in scene.points_in_camera(spec, q))
+    return spec, scene, t, elbow_px, wrist_px
 
 
 def _seconds(fn) -> float:
