@@ -174,17 +174,25 @@ async def undecodable(port: int, args, proc) -> int:
     await asyncio.sleep(1)
     before = rss_mb(proc.pid)
     start = time.monotonic()
-    await batch(args.undecodable)
-    await asyncio.sleep(1)
-    after = rss_mb(proc.pid)
+    # RSS moves by a few MB either way from one sample to the next (allocator, gRPC
+    # buffers): the growth is the least-squares slope over a sample every 1,000 requests.
+    done, samples = 0, [(0, before)]
+    while done < args.undecodable:
+        step = min(1000, args.undecodable - done)
+        await batch(step)
+        done += step
+        samples.append((done, rss_mb(proc.pid)))
+    after = samples[-1][1]
     await channel.close()
-    growth = after - before
+    counts, rss = np.array(samples, dtype=float).T
+    slope_mb = float(np.polyfit(counts, rss, 1)[0]) if len(samples) > 2 else (after - before) / max(1, done)
+    growth = slope_mb * args.undecodable
     where = "after a valid config" if args.after_config else "as the first message"
     print(f"{args.undecodable} undecodable requests (4 random bytes: 3/4 unary calls over every unary rpc, "
-          f"1/4 stream messages {where}) in "
-          f"{time.monotonic() - start:.0f} s after {args.warmup_requests} of warm-up: server RSS {before:.1f} -> {after:.1f} MB "
-          f"(growth {growth:+.1f} MB, bound 5 MB, {1024 * growth / args.undecodable:+.2f} kB per request); "
-          f"status codes {codes}")
+          f"1/4 stream messages {where}) in {time.monotonic() - start:.0f} s after {args.warmup_requests} of "
+          f"warm-up: server RSS {before:.1f} -> {after:.1f} MB; fitted growth {growth:+.1f} MB (bound 5 MB), "
+          f"{1024 * slope_mb:+.3f} kB per request; status codes {codes}")
+    print("RSS [MB] every 1000 requests: " + " ".join(f"{r:.0f}" for r in rss))
     return 0 if growth < 5 else 1
 
 
@@ -197,9 +205,10 @@ def main() -> int:
     p.add_argument("--decoder", default="viterbi", choices=("viterbi", "single"))
     p.add_argument("--undecodable", type=int, default=0, help="run the undecodable-requests mode with N requests")
     p.add_argument("--warmup-requests", type=int, default=16000, help="undecodable requests before measuring")
+    p.add_argument("--tree", help="the server of another checkout (e.g. the tree before issue 13)")
     p.add_argument("--after-config", action="store_true", help="undecodable stream messages after a valid config")
     args = p.parse_args()
-    proc, port = start_server([])
+    proc, port = start_server([], args.tree)
     try:
         return asyncio.run(undecodable(port, args, proc) if args.undecodable else soak(port, args, proc))
     finally:
