@@ -1,0 +1,241 @@
+"""Real-motion benchmark: the solver, the rankings and the decoders on real arm movement.
+
+Trials of public marker motion capture (``armpose.realmotion.load_trial``; the committed
+ones, plus any built by ``tools/build_real_motion.py`` into ``$ARMPOSE_REAL_MOTION_DIR``)
+are observed by seeded virtual cameras through the detector-like observation model
+(``armpose.realmotion.observe``, docs/REAL_MOTION.md), solved for each arm and decoded.
+Per source, viewpoint class (front / oblique / side) and keypoint noise σ, pooled over
+trials, camera setups and arms:
+
+- ORACLE: the candidate closest to the truth (the best any ranking could do);
+- single (top-1 of each frame), greedy (the paper's), viterbi, online5 / online15
+  (fixed-lag Viterbi, final decisions):
+
+mean / median / p95 elbow and wrist error [mm], top-1 rate (chosen = ORACLE slot), how
+often the ORACLE candidate is judged implausible, and the coverage of its 95 %
+ellipsoids. Each ranking is reported: ``comfort`` (the solver's own cost) and ``prior``
+(the posture prior fitted leave-one-source-out, armpose.realmotion.prior).
+
+Usage::
+
+    python benchmarks/real_motion.py [--quick] [--scene given|estimated] [--markdown out.md]
+        [--sigmas 3,5,10] [--setups 2] [--viewpoints front,oblique,side] [--sources kst,pyomeca]
+
+``--quick``: σ = 5 only, one setup per viewpoint, the first 400 frames of one trial per
+source (CI-size). ``--scene estimated`` takes the shoulder, lengths and torso rotation
+from ``armpose.scene.estimate_scene`` on the 2D keypoints instead of the given scene.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections import defaultdict
+
+import numpy as np
+
+from armpose.errors import InvalidInputError
+from armpose.inputs import BatchInput, SolveOptions
+from armpose.batch import solve_batch
+from armpose.model.spec import load_model
+from armpose.realmotion import list_trials, load_trial
+from armpose.realmotion.cameras import VIEWPOINTS, camera_setups
+from armpose.realmotion.evaluate import ArmTruth, choose, score, summary
+from armpose.realmotion.observation import ObservationModel, Observation, observe
+
+METHODS = ("single", "greedy", "viterbi", "online5", "online15")
+SIGMAS = (3.0, 5.0, 10.0)
+
+
+class SceneNotAvailable(RuntimeError):
+    """A scene provider that this branch cannot run yet."""
+
+
+def given_scene(obs: Observation, side: str) -> BatchInput:
+    """The solver's input with the scene the observation model gives (with its errors)."""
+    return obs.batch_input(side)
+
+
+def estimated_scene(obs: Observation, side: str) -> BatchInput:
+    """The solver's input with the scene estimated from the 2D keypoints alone
+    (``armpose.scene.estimate_scene``, the scene2d work)."""
+    try:
+        from armpose.scene import estimate_scene
+    except ImportError:
+        raise SceneNotAvailable("--scene estimated is not available: armpose.scene.estimate_scene "
+                                "is not on this branch yet") from None
+    return _from_estimate(obs, side, estimate_scene(obs.track, obs.calibrated_camera))
+
+
+def _from_estimate(obs: Observation, side: str, estimate) -> BatchInput:
+    """Hook for scene2d: turn a ``SceneEstimate`` into
+    ``obs.batch_input(side, shoulder_in_camera_m=(N, 3), lengths_m=(l1, l2), R_camera_body=(N, 3, 3))``."""
+    raise SceneNotAvailable("--scene estimated is not available: SceneEstimate -> solver input is not mapped yet")
+
+
+SCENES = {"given": given_scene, "estimated": estimated_scene}
+
+
+def rankings(spec, sources: list[str]) -> dict:
+    """Ranking name -> function(solution, inp, options, source) -> solution."""
+    out = {"comfort": lambda sol, inp, options, source: sol}
+    try:
+        from armpose.realmotion.rerank import PriorRanking
+    except ImportError:
+        return out
+    out["prior"] = PriorRanking.leave_one_source_out(spec, sources)
+    return out
+
+
+def trials_by_source(names: list[str] | None, data_dir=None) -> dict[str, list[str]]:
+    """{source: [trial, ...]} of the trials found (optionally only sources ``names``)."""
+    out = defaultdict(list)
+    for trial in list_trials(data_dir):
+        source = load_trial(trial, data_dir).source
+        if names is None or source in names:
+            out[source].append(trial)
+    return dict(out)
+
+
+def run(args) -> dict:
+    """Pooled summaries {(source, viewpoint, σ, ranking, method): summary}."""
+    spec = load_model()
+    groups = trials_by_source(args.sources)
+    if not groups:
+        raise InvalidInputError("sources", f"no trial of {args.sources}; found {list_trials()}")
+    ranks = rankings(spec, list(groups))
+    scene = SCENES[args.scene]
+    parts: dict[tuple, list] = defaultdict(list)
+    for source, trials in groups.items():
+        for trial_name in trials[:1] if args.quick else trials:
+            trial = load_trial(trial_name)
+            if args.quick:
+                trial = _head(trial, 400)
+            for vp in args.viewpoints:
+                for k, setup in enumerate(camera_setups(vp, args.setups, args.seed)):
+                    for sigma in args.sigmas:
+                        seed = args.seed + 1000 * k + int(10 * sigma)
+                        obs = observe(trial, setup, seed, ObservationModel(pixel_sigma_px=sigma))
+                        options = SolveOptions(pixel_sigma_px=sigma, keep_wrist_misses=True, covariance=True)
+                        for side, arm in obs.arms.items():
+                            inp = scene(obs, side)
+                            base = solve_batch(spec, inp, options)
+                            truth = ArmTruth(arm.available, arm.elbow_in_camera_m, arm.wrist_in_camera_m)
+                            for rname, rank in ranks.items():
+                                sol = rank(base, inp, options, source)
+                                for m in METHODS:
+                                    slots = choose(spec, sol, obs.timestamps_s, m)
+                                    parts[(source, vp, sigma, rname, m)].append(score(sol, truth, slots))
+            print(f"  {trial_name} done", file=sys.stderr)
+    return {key: summary(v) for key, v in parts.items()}
+
+
+def _head(trial, n: int):
+    """The first ``n`` frames of a trial."""
+    from dataclasses import replace
+    return replace(trial, time_s=trial.time_s[:n], R_world_body=trial.R_world_body[:n],
+                   points_m={k: v[:n] for k, v in trial.points_m.items()})
+
+
+COLUMNS = ("elbow mean/med/p95", "wrist mean/med/p95", "top-1", "closest impl.", "cov. e/w", "frames")
+
+
+def _cells(r: dict) -> list[str]:
+    return [f"{r['elbow_mean_mm']:.0f}/{r['elbow_median_mm']:.0f}/{r['elbow_p95_mm']:.0f}",
+            f"{r['wrist_mean_mm']:.0f}/{r['wrist_median_mm']:.0f}/{r['wrist_p95_mm']:.0f}",
+            f"{100 * r['top1']:.1f}%", f"{100 * r['closest_implausible']:.1f}%",
+            f"{100 * r['elbow_coverage']:.0f}/{100 * r['wrist_coverage']:.0f}%", f"{r['frames']:.0f}"]
+
+
+def table_rows(results: dict) -> list[list[str]]:
+    """Rows: source, viewpoint, σ, ranking, method, then :data:`COLUMNS` (ORACLE first)."""
+    rows = []
+    seen = set()
+    for (source, vp, sigma, rname, m), r in results.items():
+        if (source, vp, sigma) not in seen:
+            seen.add((source, vp, sigma))
+            oracle = {k: r[f"oracle_{k}"] for k in ("elbow_mean_mm", "wrist_mean_mm")}
+            rows.append([source, vp, f"{sigma:g}", "-", "ORACLE", f"{oracle['elbow_mean_mm']:.0f}",
+                         f"{oracle['wrist_mean_mm']:.0f}", "100%", "", "", f"{r['frames']:.0f}"])
+        rows.append([source, vp, f"{sigma:g}", rname, m] + _cells(r))
+    return rows
+
+
+def targets(results: dict, sigma: float = 5.0) -> list[list[str]]:
+    """Per source and ranking at σ: pooled over viewpoints, the issue's targets."""
+    pooled = defaultdict(dict)
+    for (source, vp, s, rname, m), r in results.items():
+        if s == sigma:
+            pooled[(source, rname)].setdefault(m, []).append(r)
+    rows = []
+    for (source, rname), by_method in pooled.items():
+        def mean(m, k):
+            rs = by_method[m]
+            return float(np.average([r[k] for r in rs], weights=[r["frames"] for r in rs]))
+        oracle = 0.5 * (mean("viterbi", "oracle_elbow_mean_mm") + mean("viterbi", "oracle_wrist_mean_mm"))
+        vit = 0.5 * (mean("viterbi", "elbow_mean_mm") + mean("viterbi", "wrist_mean_mm"))
+        single = 0.5 * (mean("single", "elbow_mean_mm") + mean("single", "wrist_mean_mm"))
+        rows.append([source, rname, f"{oracle:.0f}", f"{vit / oracle:.2f} ({'ok' if vit <= 1.10 * oracle else 'no'})",
+                     f"{single / oracle:.2f} ({'ok' if single <= 1.25 * oracle else 'no'})",
+                     f"{100 * mean('viterbi', 'closest_implausible'):.1f}%",
+                     f"{100 * mean('viterbi', 'elbow_coverage'):.0f}% / {100 * mean('viterbi', 'wrist_coverage'):.0f}%"])
+    return rows
+
+
+TARGET_HEAD = ["source", "ranking", "ORACLE mm", "viterbi/ORACLE (≤ 1.10)", "single/ORACLE (≤ 1.25)",
+               "closest impl. (< 1 %)", "95 % cov. e / w (90–98 %)"]
+HEAD = ["source", "view", "σ px", "ranking", "method", *COLUMNS]
+
+
+def text_table(head: list[str], rows: list[list[str]]) -> str:
+    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
+    line = lambda cells: " | ".join(c.rjust(w) for c, w in zip(cells, widths))  # noqa: E731
+    return "\n".join([line(head), "-+-".join("-" * w for w in widths)] + [line(r) for r in rows])
+
+
+def markdown_table(head: list[str], rows: list[list[str]]) -> str:
+    return "\n".join(["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+                     + ["| " + " | ".join(r) + " |" for r in rows])
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--quick", action="store_true", help="CI size: σ 5, one setup, 400 frames of one trial per source")
+    p.add_argument("--scene", choices=tuple(SCENES), default="given", help="scene provider (default given)")
+    p.add_argument("--sigmas", type=str, default=None, help="comma-separated σ [px] (default 3,5,10)")
+    p.add_argument("--setups", type=int, default=None, help="camera setups per viewpoint (default 2; quick 1)")
+    p.add_argument("--viewpoints", type=str, default=",".join(VIEWPOINTS), help="comma-separated classes")
+    p.add_argument("--sources", type=str, default=None, help="comma-separated source ids (default all found)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the camera setups and observations")
+    p.add_argument("--markdown", type=str, default=None, help="also write the tables as markdown here")
+    args = p.parse_args(argv)
+    try:
+        args.sigmas = [float(s) for s in (args.sigmas or ("5" if args.quick else "3,5,10")).split(",")]
+        args.viewpoints = [v for v in args.viewpoints.split(",") if v]
+        for v in args.viewpoints:
+            if v not in VIEWPOINTS:
+                raise InvalidInputError("viewpoints", f"unknown {v!r}; known: {list(VIEWPOINTS)}")
+        args.sources = args.sources.split(",") if args.sources else None
+        args.setups = args.setups or (1 if args.quick else 2)
+        t0 = time.perf_counter()
+        results = run(args)
+    except (InvalidInputError, SceneNotAvailable, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    rows, trows = table_rows(results), targets(results)
+    print(text_table(HEAD, rows))
+    print("\ntargets at σ = 5 px (pooled over viewpoints):")
+    print(text_table(TARGET_HEAD, trows))
+    print(f"({time.perf_counter() - t0:.0f} s, seed {args.seed}, scene {args.scene})")
+    if args.markdown:
+        with open(args.markdown, "w", encoding="utf-8") as fh:
+            fh.write(f"Scene: {args.scene}; σ {args.sigmas}; {args.setups} setup(s) per viewpoint; seed {args.seed}.\n\n")
+            fh.write("Targets at σ = 5 px, pooled over viewpoints:\n\n" + markdown_table(TARGET_HEAD, trows) + "\n\n")
+            fh.write("All rows (errors in mm; ORACLE = the candidate closest to the truth):\n\n"
+                     + markdown_table(HEAD, rows) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
