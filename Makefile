@@ -29,9 +29,11 @@ test-clients: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/solver.py
 
-## Regenerate docs/RESULTS.md (robustness study, comparison with the iterative baseline).
+## Regenerate docs/RESULTS.md (robustness study, comparison with the iterative baseline,
+## real-motion benchmark).
 results: $(STAMP)
 	$(BIN)/armpose eval all --out docs/results --page docs/RESULTS.md
+	$(BIN)/python benchmarks/real_motion.py --markdown docs/results/real_motion.md --page docs/RESULTS.md
 
 ## Regenerate generated files.
 proto: $(STAMP)

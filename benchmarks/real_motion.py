@@ -209,6 +209,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--sources", type=str, default=None, help="comma-separated source ids (default all found)")
     p.add_argument("--seed", type=int, default=0, help="seed of the camera setups and observations")
     p.add_argument("--markdown", type=str, default=None, help="also write the tables as markdown here")
+    p.add_argument("--page", type=str, default=None,
+                   help="also put them in this page's real-motion section (e.g. docs/RESULTS.md)")
     args = p.parse_args(argv)
     try:
         args.sigmas = [float(s) for s in (args.sigmas or ("5" if args.quick else "3,5,10")).split(",")]
@@ -228,13 +230,37 @@ def main(argv: list[str] | None = None) -> int:
     print("\ntargets at σ = 5 px (pooled over viewpoints):")
     print(text_table(TARGET_HEAD, trows))
     print(f"({time.perf_counter() - t0:.0f} s, seed {args.seed}, scene {args.scene})")
+    command = "python benchmarks/real_motion.py " + " ".join(argv if argv is not None else sys.argv[1:])
+    text = (f"`{command.strip()}` — scene {args.scene}; σ {args.sigmas}; {args.setups} camera setup(s) per "
+            f"viewpoint; seed {args.seed}; trials: {', '.join(list_trials())}.\n\n"
+            "Targets at σ = 5 px, pooled over viewpoints:\n\n" + markdown_table(TARGET_HEAD, trows) + "\n\n"
+            "All rows (errors in mm as mean/median/p95; ORACLE = the candidate closest to the truth; "
+            "cov. = the ORACLE candidate's 95 % ellipsoids holding the truth):\n\n"
+            + markdown_table(HEAD, rows) + "\n")
     if args.markdown:
         with open(args.markdown, "w", encoding="utf-8") as fh:
-            fh.write(f"Scene: {args.scene}; σ {args.sigmas}; {args.setups} setup(s) per viewpoint; seed {args.seed}.\n\n")
-            fh.write("Targets at σ = 5 px, pooled over viewpoints:\n\n" + markdown_table(TARGET_HEAD, trows) + "\n\n")
-            fh.write("All rows (errors in mm; ORACLE = the candidate closest to the truth):\n\n"
-                     + markdown_table(HEAD, rows) + "\n")
+            fh.write(text)
+    if args.page:
+        write_section(args.page, text)
     return 0
+
+
+SECTION_START, SECTION_END = "<!-- real-motion: benchmarks/real_motion.py -->", "<!-- /real-motion -->"
+
+
+def write_section(page: str, text: str) -> None:
+    """Put ``text`` in ``page``'s real-motion section (replaced if there, else appended)."""
+    from pathlib import Path
+
+    path = Path(page)
+    old = path.read_text(encoding="utf-8") if path.is_file() else ""
+    block = (f"{SECTION_START}\n## Real motion (docs/REAL_MOTION.md)\n\n{text}\n{SECTION_END}\n")
+    if SECTION_START in old and SECTION_END in old:
+        head, rest = old.split(SECTION_START, 1)
+        new = head + block + rest.split(SECTION_END, 1)[1].lstrip("\n")
+    else:
+        new = old.rstrip("\n") + "\n\n" + block
+    path.write_text(new, encoding="utf-8")
 
 
 if __name__ == "__main__":

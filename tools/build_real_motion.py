@@ -63,11 +63,10 @@ def build(trial: str, file: Path) -> tuple[np.ndarray, dict[str, np.ndarray], di
         raise InvalidInputError("trial", f"{trial}: no frame with a complete arm")
     first, last = np.flatnonzero(complete)[[0, -1]]
     keep = slice(int(first), int(last) + 1)
-    up = np.nanmean(arrays["R_world_body"][keep, :, 1], axis=0)
     meta = {"source": source.name, "repo": source.repo, "commit": source.commit, "file": source.files[trial],
             "licence": source.licence, "attribution": source.attribution, "rate_hz": markers.rate_hz,
             "arms": [s for s in SIDES if s in source.arms], "lengths": stats, "first_frame": int(first),
-            "world_up": [float(v) for v in np.eye(3)[int(np.argmax(np.abs(up)))] * np.sign(up[np.argmax(np.abs(up))])]}
+            "world_up": list(source.world_up)}
     return markers.time_s[keep] - markers.time_s[first], {k: v[keep] for k, v in arrays.items()}, meta
 
 

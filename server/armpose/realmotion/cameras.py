@@ -105,5 +105,5 @@ def place_camera(trial: MotionTrial, setup: CameraSetup) -> tuple[Camera, np.nda
             focal = FOCAL_PX[0]
             break
         focal, distance = FOCAL_PX[0], min(distance + 0.25, DISTANCE_M[1])
-    camera = Camera(focal, focal, width / 2.0, height / 2.0, width=width, height=height)
+    camera = Camera(focal, focal, width / 2.0, height / 2.0, width_px=width, height_px=height)
     return camera, R, t

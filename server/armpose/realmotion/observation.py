@@ -97,7 +97,8 @@ class Observation:
         R_camera_body: (N, 3, 3) true body axes in the camera (per frame).
         arms: ``{side: ArmScene}`` for the sides the trial has.
         swapped: (N,) frames whose arm labels are exchanged; outlier, dropout: (N, 8) per
-            track joint.
+            track joint (:data:`TRACK_JOINTS` order, before the swaps).
+        keypoint_offset_m: (N, 8, 3) keypoint − joint centre, world frame [m].
     """
 
     trial: str
@@ -114,6 +115,7 @@ class Observation:
     swapped: np.ndarray
     outlier: np.ndarray
     dropout: np.ndarray
+    keypoint_offset_m: np.ndarray
 
     @property
     def calibrated_camera(self) -> SimpleNamespace:
@@ -220,4 +222,4 @@ def observe(trial: MotionTrial, camera_setup: CameraSetup, seed: int,
         given_l2 = l2 + model.length_error_sd_m * rng.standard_normal()
         arms[side] = ArmScene(ok, sh, el, wr, l1, l2, sh + bias + drift, given_l1, given_l2)
     return Observation(trial.name, camera_setup, seed, model, camera, R, t, trial.time_s.copy(), track,
-                       R_camera_body, arms, swapped, outlier, dropout)
+                       R_camera_body, arms, swapped, outlier, dropout, offsets)

@@ -35,6 +35,7 @@ class Source:
         attribution: who made the data (for SOURCES.md).
         arms: sides with arm markers.
         build: markers → arrays (see :func:`_arrays`).
+        world_up: the laboratory's vertical axis (the virtual cameras stand upright on it).
     """
 
     name: str
@@ -46,6 +47,7 @@ class Source:
     attribution: str
     arms: tuple[str, ...]
     build: Callable[[MarkerData], dict[str, np.ndarray]]
+    world_up: tuple[float, float, float] = (0.0, 0.0, 1.0)
 
 
 def _arrays(R_world_body: np.ndarray, joints: dict[str, dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
@@ -172,18 +174,19 @@ SOURCES: dict[str, Source] = {s.name: s for s in (
            _tennis),
     Source("kst_racing", "kineticstoolkit/kineticstoolkit", "169a99d7998cbb7c06548487da030ca64b99f90f",
            {"kst_wheelchair_racing": "data/kinematics_racing_full.c3d"}, "Apache-2.0", True,
-           "Kinetics Toolkit, Félix Chénier et al. (wheelchair racing, probed landmarks)", ("right",), _racing),
+           "Kinetics Toolkit, Félix Chénier et al. (wheelchair racing, probed landmarks)", ("right",), _racing, (0.0, 1.0, 0.0)),
     Source("pyomeca", "pyomeca/pyomeca", "3594512b142e4fa029902cc0ea3e74e4f1ef783e",
            {"pyomeca_box_lift": "tests/data/markers_analogs.c3d"}, "Apache-2.0", True,
            "pyomeca, Romain Martinez, Benjamin Michaud et al. (box lift, S2M laboratory)", ("right",), _box_lift),
     Source("hamner", "opensim-org/opensim-models", "20a888b9655e73fb84963d6e03eee3752cf6074b",
            {"hamner_running": "Pipelines/Hamner/subject02_running.trc"},
            "none stated at that commit (no LICENSE file)", False,
-           "Hamner, Seth, Delp (2010), OpenSim models repository", ("right", "left"), _hamner),
+           "Hamner, Seth, Delp (2010), OpenSim models repository", ("right", "left"), _hamner, (0.0, 1.0, 0.0)),
     Source("rajagopal", "opensim-org/opensim-models", "20a888b9655e73fb84963d6e03eee3752cf6074b",
            {"rajagopal_running": "Pipelines/Rajagopal/ExpData/motion_capture_run.trc"},
            "none stated at that commit (no LICENSE file)", False,
-           "Rajagopal et al. (2016), OpenSim models repository", ("right", "left"), _rajagopal),
+           "Rajagopal et al. (2016), OpenSim models repository", ("right", "left"), _rajagopal,
+           (0.0, 1.0, 0.0)),
     Source("tfp", "AbdnBiomechEng/TechForParalysis", "760cb105219f20d64455e7a8da1987d4b9830c01",
            {f"tfp_{n}_{task}": f"{_TFP_DIR}{n}.c3d" for n, task in _TFP_TASKS.items()}, "GPL-3.0", False,
            "University of Aberdeen, TechForParalysis (ORLAU, RJAH Oswestry, 2019)", ("right",), _tfp),
