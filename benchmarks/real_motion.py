@@ -77,15 +77,17 @@ def _from_estimate(obs: Observation, side: str, estimate) -> BatchInput:
 SCENES = {"given": given_scene, "estimated": estimated_scene}
 
 
-def rankings(spec, sources: list[str]) -> dict:
-    """Ranking name -> function(solution, inp, options, source) -> solution."""
-    out = {"comfort": lambda sol, inp, options, source: sol}
-    try:
-        from armpose.realmotion.rerank import PriorRanking
-    except ImportError:
-        return out
-    out["prior"] = PriorRanking.leave_one_source_out(spec, sources)
-    return out
+def rankings(spec) -> dict:
+    """{name: (function(solution, inp, options, source) -> solution, decoder weights)}:
+    ``comfort`` is the solver's own ranking, ``prior`` the re-ranking with the posture
+    prior fitted to every other source (armpose.prior.rerank, armpose.realmotion.priors)."""
+    from armpose.prior import decoder_weights, rerank
+    from armpose.realmotion.priors import fit_prior
+
+    def prior(sol, inp, options, source):
+        return rerank(spec, sol, inp, options, fit_prior(exclude_source=source))
+
+    return {"comfort": (lambda sol, inp, options, source: sol, None), "prior": (prior, decoder_weights())}
 
 
 def trials_by_source(names: list[str] | None, data_dir=None) -> dict[str, list[str]]:
@@ -104,7 +106,7 @@ def run(args) -> dict:
     groups = trials_by_source(args.sources)
     if not groups:
         raise InvalidInputError("sources", f"no trial of {args.sources}; found {list_trials()}")
-    ranks = rankings(spec, list(groups))
+    ranks = {k: v for k, v in rankings(spec).items() if k in args.rankings}
     scene = SCENES[args.scene]
     parts: dict[tuple, list] = defaultdict(list)
     for source, trials in groups.items():
@@ -122,10 +124,10 @@ def run(args) -> dict:
                             inp = scene(obs, side)
                             base = solve_batch(spec, inp, options)
                             truth = ArmTruth(arm.available, arm.elbow_in_camera_m, arm.wrist_in_camera_m)
-                            for rname, rank in ranks.items():
+                            for rname, (rank, weights) in ranks.items():
                                 sol = rank(base, inp, options, source)
                                 for m in METHODS:
-                                    slots = choose(spec, sol, obs.timestamps_s, m)
+                                    slots = choose(spec, sol, obs.timestamps_s, m, weights)
                                     parts[(source, vp, sigma, rname, m)].append(score(sol, truth, slots))
             print(f"  {trial_name} done", file=sys.stderr)
     return {key: summary(v) for key, v in parts.items()}
@@ -207,6 +209,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--setups", type=int, default=None, help="camera setups per viewpoint (default 2; quick 1)")
     p.add_argument("--viewpoints", type=str, default=",".join(VIEWPOINTS), help="comma-separated classes")
     p.add_argument("--sources", type=str, default=None, help="comma-separated source ids (default all found)")
+    p.add_argument("--rankings", type=str, default="comfort,prior", help="comma-separated: comfort, prior")
     p.add_argument("--seed", type=int, default=0, help="seed of the camera setups and observations")
     p.add_argument("--markdown", type=str, default=None, help="also write the tables as markdown here")
     p.add_argument("--page", type=str, default=None,
@@ -219,6 +222,7 @@ def main(argv: list[str] | None = None) -> int:
             if v not in VIEWPOINTS:
                 raise InvalidInputError("viewpoints", f"unknown {v!r}; known: {list(VIEWPOINTS)}")
         args.sources = args.sources.split(",") if args.sources else None
+        args.rankings = args.rankings.split(",")
         args.setups = args.setups or (1 if args.quick else 2)
         t0 = time.perf_counter()
         results = run(args)
