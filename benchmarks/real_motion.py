@@ -36,8 +36,8 @@ from collections import defaultdict
 import numpy as np
 
 from armpose.errors import InvalidInputError
-from armpose.inputs import BatchInput, SolveOptions
-from armpose.batch import solve_batch
+from armpose.solver.inputs import BatchInput, SolveOptions
+from armpose.solver.batch import solve_batch
 from armpose.model.spec import load_model
 from armpose.realmotion import list_trials, load_trial
 from armpose.realmotion.cameras import VIEWPOINTS, camera_setups

@@ -29,7 +29,6 @@ from concurrent import futures
 import grpc
 import numpy as np
 
-import armpose.batch
 from armpose import ArmPose, Frame, Shoulder, SolveOptions, SolveRequest
 from armpose.model.spec import load_model
 from armpose.runtime import tune_allocator
@@ -66,7 +65,7 @@ def _median_seconds(fn, repeats: int) -> float:
 
 
 def _solver_name() -> str:
-    return "numba kernel (armpose.kernel)" if hasattr(armpose.batch, "kernel") else "numpy (armpose.batch)"
+    return "numba kernel (armpose.solver.kernel)"
 
 
 # --- servers ----------------------------------------------------------------------------
@@ -189,7 +188,7 @@ def _unary(client, arm, camera, common, scene, elbow_px, wrist_px, calls: int, r
     req = SolveRequest(scene.camera, [Frame(elbow_px[0], wrist_px[0],
                                             Shoulder("position", position_in_camera_m=scene.shoulder_in_camera_m))],
                        upper_arm_m=scene.upper_arm_m, forearm_m=scene.forearm_m,
-                       rotation_camera_body=scene.R_camera_body)
+                       R_camera_body=scene.R_camera_body)
     got = _median_latencies({
         "service": lambda i: client.solve_frame(camera, elbow_px[i % 1000], wrist_px[i % 1000], **common),
         "floor": lambda i: client.health(),

@@ -4,7 +4,7 @@ Convention:
     Directions are unit vectors in the *model's* torso frame (SPEC §2): x lateral (away
     from the midline), y up, z = x × y (backwards for the right arm). A left arm's points
     in its own torso frame (x lateral, y up, z forwards) are mirrored into it by negating
-    z (``armpose.posture.LEFT_TO_MODEL``), so one density serves both arms.
+    z (``armpose.solver.posture.LEFT_TO_MODEL``), so one density serves both arms.
 
 The density on S² × S² (upper-arm direction u, forearm direction f) is a weighted kernel
 density estimate with von Mises–Fisher kernels, mixed with a uniform floor:

@@ -1,8 +1,8 @@
 """Re-rank the solver's candidates with the real-motion posture prior, noise-aware limits
 and a geometry cost that matches the observation model (issue 11, item 3).
 
-Applied after :func:`armpose.batch.solve_batch` (solved with ``covariance=True``), it
-returns a new :class:`~armpose.solution.BatchSolution` with the same candidates and:
+Applied after :func:`armpose.solver.batch.solve_batch` (solved with ``covariance=True``), it
+returns a new :class:`~armpose.solver.solution.BatchSolution` with the same candidates and:
 
 - joint angles re-chosen among the IK branches by the noise-aware limit distance alone;
 - cost parts, still four and still returned with every candidate:
@@ -10,7 +10,7 @@ returns a new :class:`~armpose.solution.BatchSolution` with the same candidates 
   - ``limit``: Σ_j max(0, d_j − m_j) [rad]: how far joint j is beyond its limit (d_j)
     *beyond the noise margin* m_j = ``limit_margin_sigmas`` × the joint's angular std
     from the candidate's total covariance (armpose.prior.scene_noise; θ1 and θ3 divided
-    by the sine of the angle that makes them unobservable, as in armpose.ranking). A
+    by the sine of the angle that makes them unobservable, as in armpose.solver.ranking.angular_margins). A
     near-straight elbow that noise bends 15° "past 0°" (flexion 345°) is 15° from its
     limit, inside a margin of that size: it costs 0 and stays plausible;
   - ``comfort`` holds the **prior** cost instead: ``log p_max − log p(u, f)`` [nats]
@@ -34,14 +34,15 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from armpose.inputs import BatchInput, SolveOptions
-from armpose.inverse import joint_values
+from armpose.solver.inputs import BatchInput, SolveOptions
 from armpose.model.spec import ArmModelSpec
 from armpose.prior.density import PosturePrior, directions
 from armpose.prior.scene_noise import SceneUncertainty, total_covariances
-from armpose.ranking import angular_margins, choose_branches
+from armpose.solver.angles import limit_distances
+from armpose.solver.posture import joint_angles
+from armpose.solver.ranking import MARGIN_FLOOR
 from armpose.sequence.costs import DecoderWeights
-from armpose.solution import BatchSolution
+from armpose.solver.solution import BatchSolution
 
 SIGMA_SEG_CAP_RAD = 0.1  # an angular std beyond this (near tangency) no longer widens the margin
 
@@ -94,17 +95,11 @@ def rerank(spec: ArmModelSpec, solution: BatchSolution, inp: BatchInput, options
     l2 = inp.forearm_m[:, None]
     sig1 = np.minimum(np.sqrt(np.maximum(tr_e, 0)) / l1, SIGMA_SEG_CAP_RAD)
     sig2 = np.minimum(np.sqrt(np.maximum(tr_e + tr_w, 0)) / l2, SIGMA_SEG_CAP_RAD)
-    # Joint angles of every branch, from the candidates' directions in DH frame 0.
     up_dir, fore_dir = directions(solution.elbow_in_torso_m, solution.wrist_in_torso_m, inp.side)
     safe_u = np.where(valid[..., None], up_dir, [0.0, -1.0, 0.0])
     safe_f = np.where(valid[..., None], fore_dir, [0.0, -1.0, 0.0])
-    base_from_torso = spec.R_torso_base.T
-    inv = joint_values(safe_u @ base_from_torso.T, safe_f @ base_from_torso.T, spec.theta_offset_rad,
-                       spec.lower_rad, spec.upper_rad)
-    margins = angular_margins(sig1, sig2, inv, ropts.limit_margin_sigmas)
-    branch, q, dist, _, _, within = choose_branches(inv, spec.lower_rad, spec.upper_rad, spec.comfort_q_rad,
-                                                    margins, 1.0, 0.0)
-    excess = sum(np.maximum(dist[j] - margins[j], 0.0) for j in range(4))
+    branch, q, dist, excess, within = noise_aware_branches(spec, safe_u, safe_u + safe_f, sig1, sig2,
+                                                           ropts.limit_margin_sigmas)
     prior_cost = np.where(valid, prior.cost(safe_u, safe_f), 0.0)
     # Geometry: misses against the keypoint noise at the joint's depth.
     base_var = u.keypoint_offset_m**2 + u.upper_arm_m**2 + u.shoulder_m**2
@@ -120,8 +115,40 @@ def rerank(spec: ArmModelSpec, solution: BatchSolution, inp: BatchInput, options
     order = np.where(np.take_along_axis(valid, order.astype(np.intp), axis=1), order, -1).astype(np.int8)
     cost = np.stack([np.where(valid, excess, 0.0), prior_cost, np.where(valid, geometry, 0.0),
                      np.zeros_like(prior_cost)], axis=-1)
-    return replace(solution, joint_angles_rad=np.where(valid[..., None], np.stack(q, axis=-1), 0.0),
+    return replace(solution, joint_angles_rad=np.where(valid[..., None], q, 0.0),
                    ik_branch=np.where(valid, branch, 0).astype(np.int8),
-                   limit_distance_rad=np.where(valid[..., None], np.stack(dist, axis=-1), 0.0),
+                   limit_distance_rad=np.where(valid[..., None], dist, 0.0),
                    cost=cost, total_cost=np.where(valid, total, 0.0), plausible=plausible, order=order,
                    count=valid.sum(axis=1).astype(np.int8), elbow_covariance_m2=cov_e, wrist_covariance_m2=cov_w)
+
+
+def noise_aware_branches(spec: ArmModelSpec, elbow_in_model_torso: np.ndarray, wrist_in_model_torso: np.ndarray,
+                         sigma_upper_rad: np.ndarray, sigma_fore_rad: np.ndarray, sigmas: float):
+    """IK branch per posture chosen by the limit distance beyond noise margins.
+
+    Args:
+        elbow_in_model_torso, wrist_in_model_torso: (..., 3) points in the model's torso
+            frame (any scale: only directions matter).
+        sigma_upper_rad, sigma_fore_rad: (...) angular std of each segment's direction [rad].
+        sigmas: margin in standard deviations.
+
+    Returns:
+        branch (...), q (..., 4) [rad], limit distance (..., 4) [rad], excess (...) =
+        Σ_j max(0, d_j − m_j) [rad], within (...) every d_j ≤ m_j. Margins as the solver's
+        ``ranking.angular_margins``: m1 / sin θ2, m1, (m1 + m2) / sin θ4, m1 + m2
+        (sines floored at ``MARGIN_FLOOR``).
+    """
+    angles = joint_angles(spec, elbow_in_model_torso, wrist_in_model_torso, side="right")
+    branches = angles.branches                                               # (..., 4 branches, 4 joints)
+    dist = limit_distances(branches, spec.lower_rad, spec.upper_rad)
+    theta = branches[..., 0, :] + spec.theta_offset_rad
+    sin_polar = np.maximum(np.abs(np.sin(theta[..., 1])), MARGIN_FLOOR)
+    sin_flexion = np.maximum(np.abs(np.sin(theta[..., 3])), MARGIN_FLOOR)
+    m1, m2 = sigmas * np.asarray(sigma_upper_rad), sigmas * np.asarray(sigma_fore_rad)
+    margins = np.stack([m1 / sin_polar, m1, (m1 + m2) / sin_flexion, m1 + m2], axis=-1)[..., None, :]
+    over = np.maximum(dist - margins, 0.0)
+    key = over.sum(-1) + 1e-3 * dist.sum(-1)          # beyond the margins first, then plain distance
+    branch = np.argmin(key, axis=-1)
+    take = lambda a: np.take_along_axis(a, branch[..., None, None], axis=-2)[..., 0, :]  # noqa: E731
+    excess = take(over).sum(-1)
+    return branch, take(branches), take(dist), excess, excess <= 0.0

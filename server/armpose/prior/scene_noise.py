@@ -71,8 +71,8 @@ def total_covariances(elbow_cov_m2: np.ndarray, wrist_cov_m2: np.ndarray, elbow_
     """
     depth = 0.5 * (elbow_m[..., 2] + wrist_m[..., 2])
     scale = effective_pixel_sigma(pixel_sigma_px, focal_px, depth, u) ** 2 / max(pixel_sigma_px, 1e-9) ** 2
-    ray_e = elbow_m / np.linalg.norm(elbow_m, axis=-1, keepdims=True)
-    ray_w = wrist_m / np.linalg.norm(wrist_m, axis=-1, keepdims=True)
+    ray_e = elbow_m / np.maximum(np.linalg.norm(elbow_m, axis=-1, keepdims=True), 1e-9)  # invalid slots: 0
+    ray_w = wrist_m / np.maximum(np.linalg.norm(wrist_m, axis=-1, keepdims=True), 1e-9)
     forearm = wrist_m - elbow_m
     l2 = np.linalg.norm(forearm, axis=-1)
     sr_e = np.hypot(u.upper_arm_m, u.shoulder_m)

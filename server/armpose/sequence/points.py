@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armpose.solution import BatchSolution
+from armpose.solver.solution import BatchSolution
 
 SLOTS = 4
 MEASUREMENT_FLOOR_M = 0.002   # added to every candidate's std (a covariance of 0 is not believed)
