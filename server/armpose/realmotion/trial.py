@@ -1,21 +1,23 @@
 """A real-motion trial: joint centres of both arms, the torso frame, timestamps.
 
 Stored as one ``<name>.npz`` per trial (float32 points, float64 times, a JSON ``meta``
-string), loadable with numpy alone. Redistributable trials live in
-``benchmarks/data/real_motion/``; others are built by ``tools/build_real_motion.py`` into
-a directory named by ``$ARMPOSE_REAL_MOTION_DIR`` (or passed as ``data_dir``).
+string), loadable with numpy alone. Redistributable trials are package data,
+``armpose/realmotion/data/`` (``benchmarks/data/real_motion/`` links to it); others are
+built by ``tools/build_real_motion.py`` into a directory named by
+``$ARMPOSE_REAL_MOTION_DIR`` (or passed as ``data_dir``).
 
 Convention:
     World = the laboratory frame of the source [m]. ``R_world_body`` (N, 3, 3) has the
     body axes as columns (the person's right, up, backwards). An arm's own torso frame
     (SPEC §2: x lateral, y up) is the body frame for the right arm and the body frame
-    turned by π about y for the left (``armpose.solver.batch.LEFT_ARM_FROM_BODY``).
+    turned by π about y for the left (``armpose.solver.frames.R_TORSO_BODY_LEFT``).
 """
 
 from __future__ import annotations
 
 import json
 import os
+from importlib import resources
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,7 +30,7 @@ from armpose.solver.posture import PostureAngles, joint_angles
 from armpose.realmotion.sources import JOINTS, SIDES
 
 ENV_DIR = "ARMPOSE_REAL_MOTION_DIR"
-COMMITTED_DIR = Path(__file__).resolve().parents[3] / "benchmarks" / "data" / "real_motion"
+COMMITTED_DIR = Path(str(resources.files("armpose.realmotion") / "data"))  # package data
 
 
 @dataclass
@@ -116,7 +118,7 @@ def save_trial(path: str | Path, name: str, time_s: np.ndarray, arrays: dict[str
 
 def trial_dirs(data_dir: str | Path | None = None) -> list[Path]:
     """Directories searched for trials, in order: ``data_dir``, ``$ARMPOSE_REAL_MOTION_DIR``,
-    the committed ``benchmarks/data/real_motion``."""
+    the package's committed trials."""
     dirs = [Path(d) for d in (data_dir, os.environ.get(ENV_DIR)) if d]
     return dirs + [COMMITTED_DIR]
 

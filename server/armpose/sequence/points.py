@@ -51,11 +51,19 @@ class PointMotionModel:
         accel_psd_m2_s3: white-noise acceleration PSD per axis [m²/s³] (see :func:`fit_accel_psd`).
         weight_unary: weight of the solution's total cost per frame.
         outlier_nats: motion cost cap per frame (a worse fit is an outlier frame).
+        change_of_variables: subtract ½ log det R (the likelihood of the pixels rather
+            than of the points); off, a candidate whose points are poorly determined
+            pays for it through log det S.
+        unary_rate_hz: the unary cost counts per 1 / ``unary_rate_hz`` seconds of
+            sequence, not per frame (0: per frame), so that a prior's evidence does not
+            grow with the frame rate while the motion evidence does not.
     """
 
     accel_psd_m2_s3: float = 20.0
     weight_unary: float = 1.0
     outlier_nats: float = 12.0
+    change_of_variables: bool = True
+    unary_rate_hz: float = 0.0
 
 
 def fit_accel_psd(positions_m: list[np.ndarray], timestamps_s: list[np.ndarray]) -> float:
@@ -118,11 +126,13 @@ class PointDecoder:
         S = P_pred[:, None, :, :3, :3] + r[None]                          # (S, C, 2, 3, 3)
         S_inv = np.linalg.inv(S)
         maha = np.einsum("scji,scjik,scjk->scj", nu, S_inv, nu)
-        logdet = np.linalg.slogdet(S)[1] - np.linalg.slogdet(r)[1][None]
+        logdet = np.linalg.slogdet(S)[1]
+        if self.model.change_of_variables:
+            logdet = logdet - np.linalg.slogdet(r)[1][None]
         motion = 0.5 * (maha + logdet).sum(-1)                            # (S, C)
         outlier = motion > self.model.outlier_nats
         motion = np.minimum(motion, self.model.outlier_nats)
-        total = self.cost[:, None] + motion + self.model.weight_unary * unary[None]
+        total = self.cost[:, None] + motion + self._unary_weight(dt) * unary[None]
         total = np.where(valid[None], total, np.inf)
         best = np.argmin(total, axis=0)                                   # (C,)
         new_cost = total[best, np.arange(SLOTS)]
@@ -136,6 +146,10 @@ class PointDecoder:
         self.cov = np.where(keep[:, None, None, None], P_pred[best], P_upd[pick])
         self.cost = new_cost
         return best
+
+    def _unary_weight(self, dt: float) -> float:
+        rate = self.model.unary_rate_hz
+        return self.model.weight_unary * (rate * dt if rate > 0 else 1.0)
 
     def push(self, solution: BatchSolution, timestamps_s: np.ndarray) -> dict[int, int]:
         """Add frames; return ``{frame: slot}`` of the decisions that became final."""
