@@ -9,7 +9,8 @@ trials, camera setups and arms:
 
 - ORACLE: the candidate closest to the truth (the best any ranking could do);
 - single (top-1 of each frame), greedy (the paper's), viterbi, online5 / online15
-  (fixed-lag Viterbi, final decisions):
+  (fixed-lag Viterbi, final decisions), points (armpose.sequence.points: Viterbi in point
+  space, its acceleration PSD fitted to the other sources' real motion):
 
 mean / median / p95 elbow and wrist error [mm], top-1 rate (chosen = ORACLE slot), how
 often the ORACLE candidate is judged implausible, and the coverage of its 95 %
@@ -43,8 +44,10 @@ from armpose.realmotion import list_trials, load_trial
 from armpose.realmotion.cameras import VIEWPOINTS, camera_setups
 from armpose.realmotion.evaluate import ArmTruth, choose, score, summary
 from armpose.realmotion.observation import ObservationModel, Observation, observe
+from armpose.realmotion.priors import fit_motion
+from armpose.sequence.points import decode_points
 
-METHODS = ("single", "greedy", "viterbi", "online5", "online15")
+METHODS = ("single", "greedy", "viterbi", "online5", "online15", "points")
 SIGMAS = (3.0, 5.0, 10.0)
 
 
@@ -75,6 +78,7 @@ def _from_estimate(obs: Observation, side: str, estimate) -> BatchInput:
 
 
 SCENES = {"given": given_scene, "estimated": estimated_scene}
+TRUTH_WITHIN: dict[str, list] = defaultdict(list)
 
 
 def rankings(spec) -> dict:
@@ -103,6 +107,7 @@ def trials_by_source(names: list[str] | None, data_dir=None) -> dict[str, list[s
 def run(args) -> dict:
     """Pooled summaries {(source, viewpoint, σ, ranking, method): summary}."""
     spec = load_model()
+    TRUTH_WITHIN.clear()
     groups = trials_by_source(args.sources)
     if not groups:
         raise InvalidInputError("sources", f"no trial of {args.sources}; found {list_trials()}")
@@ -114,6 +119,9 @@ def run(args) -> dict:
             trial = load_trial(trial_name)
             if args.quick:
                 trial = _head(trial, 400)
+            for side in trial.arms:  # how often the truth itself is within the model's limits
+                ok = trial.available(side)
+                TRUTH_WITHIN[source].append(trial.joint_angles(spec, side).within_limits[ok])
             for vp in args.viewpoints:
                 for k, setup in enumerate(camera_setups(vp, args.setups, args.seed)):
                     for sigma in args.sigmas:
@@ -127,7 +135,10 @@ def run(args) -> dict:
                             for rname, (rank, weights) in ranks.items():
                                 sol = rank(base, inp, options, source)
                                 for m in METHODS:
-                                    slots = choose(spec, sol, obs.timestamps_s, m, weights)
+                                    if m == "points":  # point-space Viterbi, motion fitted to the other sources
+                                        slots = decode_points(sol, obs.timestamps_s, fit_motion(exclude_source=source))
+                                    else:
+                                        slots = choose(spec, sol, obs.timestamps_s, m, weights)
                                     parts[(source, vp, sigma, rname, m)].append(score(sol, truth, slots))
             print(f"  {trial_name} done", file=sys.stderr)
     return {key: summary(v) for key, v in parts.items()}
@@ -178,14 +189,15 @@ def targets(results: dict, sigma: float = 5.0) -> list[list[str]]:
         oracle = 0.5 * (mean("viterbi", "oracle_elbow_mean_mm") + mean("viterbi", "oracle_wrist_mean_mm"))
         vit = 0.5 * (mean("viterbi", "elbow_mean_mm") + mean("viterbi", "wrist_mean_mm"))
         single = 0.5 * (mean("single", "elbow_mean_mm") + mean("single", "wrist_mean_mm"))
-        rows.append([source, rname, f"{oracle:.0f}", f"{vit / oracle:.2f} ({'ok' if vit <= 1.10 * oracle else 'no'})",
+        within = np.concatenate(TRUTH_WITHIN[source]).mean() if TRUTH_WITHIN.get(source) else np.nan
+        rows.append([source, rname, f"{100 * within:.1f}%", f"{oracle:.0f}", f"{vit / oracle:.2f} ({'ok' if vit <= 1.10 * oracle else 'no'})",
                      f"{single / oracle:.2f} ({'ok' if single <= 1.25 * oracle else 'no'})",
                      f"{100 * mean('viterbi', 'closest_implausible'):.1f}%",
                      f"{100 * mean('viterbi', 'elbow_coverage'):.0f}% / {100 * mean('viterbi', 'wrist_coverage'):.0f}%"])
     return rows
 
 
-TARGET_HEAD = ["source", "ranking", "ORACLE mm", "viterbi/ORACLE (≤ 1.10)", "single/ORACLE (≤ 1.25)",
+TARGET_HEAD = ["source", "ranking", "truth within limits", "ORACLE mm", "viterbi/ORACLE (≤ 1.10)", "single/ORACLE (≤ 1.25)",
                "closest impl. (< 1 %)", "95 % cov. e / w (90–98 %)"]
 HEAD = ["source", "view", "σ px", "ranking", "method", *COLUMNS]
 

@@ -33,7 +33,7 @@ import numpy as np
 from armpose.errors import InvalidInputError
 
 LOG_SPHERE = np.log(4.0 * np.pi)
-KAPPA_GRID = (4.0, 8.0, 16.0, 32.0)
+KAPPA_GRID = (4.0, 8.0, 16.0)  # the fits on the six sources chose 4–16 (32 never)
 DEFAULT_FLOOR = 0.02
 MIRROR_LEFT = np.array([1.0, 1.0, -1.0])
 

@@ -69,9 +69,14 @@ class PriorRankingOptions:
 
 
 def decoder_weights(base: DecoderWeights | None = None) -> DecoderWeights:
-    """Decoder weights whose unary cost is the re-ranked ``total`` (linear in each part)."""
+    """Decoder weights for a re-ranked solution: the unary cost is linear in its parts
+    (limit excess × 1, prior nats × 1, geometry NLL × 1), and the survivor filters' motion model
+    (``process_accel_fraction`` 0.01, ``kalman`` 0.3) tuned on the real-motion tuning
+    split (camera setups and noise of seed 1000, never the reported seed 0; a 2 × 2 grid
+    and four neighbours, docs/REAL_MOTION.md)."""
     w = base or DecoderWeights()
-    return replace(w, limit=1.0, comfort=1.0, comfort_squared=0.0, geometry=1.0, kept_miss=0.0)
+    return replace(w, limit=1.0, comfort=1.0, comfort_squared=0.0, geometry=1.0, kept_miss=0.0,
+                   process_accel_fraction=0.01, kalman=0.3)
 
 
 def rerank(spec: ArmModelSpec, solution: BatchSolution, inp: BatchInput, options: SolveOptions,

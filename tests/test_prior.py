@@ -1,0 +1,210 @@
+"""The posture prior, the re-ranking, the input uncertainties and the point-space decoder."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from armpose.model.spec import load_model
+from armpose.prior import PosturePrior, SceneUncertainty, rerank
+from armpose.prior.density import directions, log_vmf_norm
+from armpose.prior.rerank import noise_aware_branches
+from armpose.prior.scene_noise import total_covariances
+from armpose.realmotion import load_trial
+from armpose.realmotion.cameras import camera_setups
+from armpose.realmotion.evaluate import ArmTruth, oracle
+from armpose.realmotion.observation import ObservationModel, observe
+from armpose.realmotion.priors import fit_motion, fit_prior, posture_samples
+from armpose.sequence.points import PointDecoder, PointMotionModel, decode_points
+from armpose.solver import SolveOptions, solve_batch
+
+
+@pytest.fixture(scope="module")
+def spec():
+    return load_model()
+
+
+@pytest.fixture(scope="module")
+def box_lift_prior():
+    """Fitted to every committed source but the box lift (leave-one-source-out)."""
+    return fit_prior(exclude_source="pyomeca")
+
+
+def _sphere(rng, n):
+    x = rng.normal(size=(n, 3))
+    return x / np.linalg.norm(x, axis=1, keepdims=True)
+
+
+def test_vmf_normaliser_integrates_to_one():
+    rng = np.random.default_rng(0)
+    x = _sphere(rng, 400_000)
+    for kappa in (0.5, 4.0, 16.0):
+        mean = np.mean(np.exp(log_vmf_norm(kappa) + kappa * x[:, 2])) * 4 * np.pi
+        assert abs(mean - 1) < 0.02, (kappa, mean)
+
+
+def test_prior_is_normalised(box_lift_prior):
+    rng = np.random.default_rng(1)
+    u, f = _sphere(rng, 300_000), _sphere(rng, 300_000)
+    integral = np.mean(np.exp(box_lift_prior.log_density(u, f))) * (4 * np.pi) ** 2
+    assert abs(integral - 1) < 0.05, integral
+
+
+def test_prior_save_load_round_trip(tmp_path, box_lift_prior):
+    box_lift_prior.save(tmp_path / "p.npz")
+    back = PosturePrior.load(tmp_path / "p.npz")
+    rng = np.random.default_rng(2)
+    u, f = _sphere(rng, 50), _sphere(rng, 50)
+    np.testing.assert_allclose(back.log_density(u, f), box_lift_prior.log_density(u, f), atol=1e-5)
+    assert back.sources == box_lift_prior.sources and "pyomeca" not in back.sources
+
+
+def test_prior_prefers_held_out_real_postures_to_their_mirror_candidates(spec, box_lift_prior):
+    """On a source it was not fitted to, the true posture (the ORACLE candidate of a nearly
+    noise-free observation) costs less than the other candidates, which explain the same
+    keypoints with mirrored depths."""
+    trial = load_trial("pyomeca_box_lift")
+    quiet = ObservationModel(pixel_sigma_px=0.5, outlier_rate=0.0, dropout_rate=0.0, swap_rate=0.0,
+                             offset_sd_m={k: 0.0 for k in ("shoulder", "elbow", "wrist", "hip")},
+                             length_error_sd_m=0.0, shoulder_bias_sd_m=0.0, shoulder_drift_sd_m=0.0)
+    wins, totals = 0, 0
+    for k, setup in enumerate(camera_setups("oblique", 2, seed=3)):
+        obs = observe(trial, setup, k, quiet)
+        arm = obs.arms["right"]
+        sol = solve_batch(spec, obs.batch_input("right"), SolveOptions(pixel_sigma_px=0.5))
+        best, _, _ = oracle(sol, ArmTruth(arm.available, arm.elbow_in_camera_m, arm.wrist_in_camera_m))
+        u, f = directions(sol.elbow_in_torso_m, sol.wrist_in_torso_m, "right")
+        cost = np.where(sol.valid, box_lift_prior.cost(np.nan_to_num(u), np.nan_to_num(f)), np.nan)
+        rows = np.flatnonzero(best >= 0)
+        truth = cost[rows, best[rows]]
+        others = np.where(np.arange(4)[None] != best[rows, None], cost[rows], np.nan)
+        has = np.isfinite(others).any(axis=1)
+        wins += int(np.sum(truth[has] < np.nanmin(others[has], axis=1)))
+        totals += int(has.sum())
+        assert np.mean(truth[has]) < np.nanmean(others[has])
+    assert wins / totals > 0.6, wins / totals
+
+
+def test_samples_mirror_the_left_arm():
+    trial = load_trial("kst_tennis_serve")
+    samples = posture_samples([trial])["kst"]
+    n_right = int(trial.available("right").sum())
+    u_left = samples[0][n_right:]
+    # the left upper arm hangs down and to its own side: lateral x > 0 after the mirror, as the right's
+    assert np.median(samples[0][:n_right, 0]) > -0.2 and np.median(u_left[:, 0]) > -0.2
+    np.testing.assert_allclose(np.linalg.norm(u_left, axis=1), 1.0, atol=1e-6)
+
+
+def test_noise_aware_limits_keep_a_slightly_hyperextended_elbow(spec):
+    """An arm bent ~5° "past straight" (no IK branch within the limits: flexion wrapped
+    to ~355° or the humeral rotation out of range) is out by that much without noise, and
+    inside a noise margin of 3 × 0.05 rad: it costs nothing and stays plausible."""
+    elbow = np.array([0.0, -0.3, 0.0])
+    found = 0
+    for azimuth in np.radians(np.arange(0.0, 360.0, 15.0)):
+        bend = np.radians(5.0)
+        side = np.array([np.cos(azimuth), 0.0, np.sin(azimuth)])
+        wrist = elbow + 0.25 * (np.cos(bend) * np.array([0.0, -1.0, 0.0]) + np.sin(bend) * side)
+        _, _, _, excess0, within0 = noise_aware_branches(spec, elbow, wrist, 0.0, 0.0, 3.0)
+        if excess0 <= np.radians(1.0):
+            continue  # some branch is inside the limits already
+        found += 1
+        assert excess0 < np.radians(10.0) and not within0
+        _, _, dist, excess, within = noise_aware_branches(spec, elbow, wrist, 0.025, 0.025, 3.0)
+        assert excess == 0.0 and within and dist.max() > 0
+    assert found >= 3, found
+
+
+def test_total_covariance_radial_term_matches_finite_differences():
+    """The scene part of the elbow's covariance: moving l1 or the shoulder moves the ray's
+    root along the ray by δλ = (l1 δl1 + (E − P1)·δP1) / (d·(E − P1))."""
+    P1 = np.array([0.1, -0.2, 2.5])
+    d = P1 + np.array([0.2, 0.1, 0.0])  # passes 0.22 m from the shoulder: two roots
+    d /= np.linalg.norm(d)
+    l1 = 0.3
+
+    def root(P, length):
+        b = d @ P
+        return b - np.sqrt(b * b - P @ P + length**2)  # near root
+
+    lam = root(P1, l1)
+    E = lam * d
+    inc = abs(d @ (E - P1)) / l1
+    h = 1e-6
+    dl = (root(P1, l1 + h) - root(P1, l1 - h)) / (2 * h)
+    dP = np.array([(root(P1 + h * e, l1) - root(P1 - h * e, l1)) / (2 * h) for e in np.eye(3)])
+    u = SceneUncertainty(keypoint_offset_m=0.0, upper_arm_m=0.007, forearm_m=0.0, shoulder_m=0.011)
+    var_fd = dl**2 * u.upper_arm_m**2 + np.sum(dP**2) * u.shoulder_m**2
+    zero = np.zeros((3, 3))
+    W = E + 0.25 * np.array([0.0, 1.0, 0.0])
+    cov_e, _ = total_covariances(zero, zero, E, W, np.array(inc), np.array(0.5), np.array(l1), 1.0, 1400.0, u)
+    along = d @ cov_e @ d
+    assert along == pytest.approx(var_fd, rel=1e-4)
+    np.testing.assert_allclose(cov_e, along * np.outer(d, d), atol=1e-15)  # the scene part lies along the ray
+
+
+def test_rerank_explains_its_costs(spec, box_lift_prior):
+    trial = load_trial("pyomeca_box_lift")
+    obs = observe(trial, camera_setups("front", 1, seed=0)[0], 0, ObservationModel(pixel_sigma_px=5.0))
+    options = SolveOptions(pixel_sigma_px=5.0, keep_wrist_misses=True, covariance=True)
+    inp = obs.batch_input("right")
+    base = solve_batch(spec, inp, options)
+    sol = rerank(spec, base, inp, options, box_lift_prior)
+    v = sol.valid
+    np.testing.assert_array_equal(v, base.valid)
+    np.testing.assert_allclose(sol.total_cost[v], sol.cost[v][:, :3] @ np.array([10.0, 1.0, 1.0]))
+    first = sol.order[:, 0]
+    rows = np.flatnonzero(sol.count > 0)
+    assert np.all(sol.total_cost[rows, first[rows]] <= np.where(v[rows], sol.total_cost[rows], np.inf).min(axis=1))
+    assert (sol.cost[v] >= -1e-9).all()
+    # covariances now have a radial part: full rank for the elbow
+    ranks = np.linalg.matrix_rank(sol.elbow_covariance_m2[v][:50], tol=1e-10)
+    assert (ranks == 3).all()
+
+
+def test_point_decoder_on_a_short_real_clip(spec, box_lift_prior):
+    """200 frames of the box lift, σ 2 px: the point-space Viterbi follows the ORACLE slot
+    on most frames, the stream with a lag of 15 frames decides as the whole sequence on
+    most frames, and every frame gets a decision."""
+    trial = load_trial("pyomeca_box_lift")
+    obs = observe(trial, camera_setups("oblique", 1, seed=0)[0], 4, ObservationModel(pixel_sigma_px=2.0))
+    options = SolveOptions(pixel_sigma_px=2.0, keep_wrist_misses=True, covariance=True)
+    inp = obs.batch_input("right").slice(0, 200)
+    sol = rerank(spec, solve_batch(spec, inp, options), inp, options, box_lift_prior)
+    arm = obs.arms["right"]
+    truth = ArmTruth(arm.available[:200], arm.elbow_in_camera_m[:200], arm.wrist_in_camera_m[:200])
+    best, _, _ = oracle(sol, truth)
+    model = fit_motion(exclude_source="pyomeca")
+    whole = decode_points(sol, obs.timestamps_s[:200], model)
+    rows = best >= 0
+    assert np.mean(whole[rows] == best[rows]) > 0.8
+    dec = PointDecoder(model, lag=15)
+    stream = {}
+    for a in range(0, 200, 10):
+        stream.update(dec.push(_take(sol, a, a + 10), obs.timestamps_s[a:a + 10]))
+    stream.update(dec.finish())
+    assert sorted(stream) == list(range(200))
+    online = np.array([stream[i] for i in range(200)])
+    assert np.mean(online == whole) > 0.9
+    assert np.all((online >= 0) == (sol.count > 0))
+
+
+def _take(sol, a, b):
+    from armpose.realmotion.evaluate import take_frames
+    return take_frames(sol, a, b)
+
+
+def test_point_model_fit_is_positive_and_bad_input_raises():
+    assert fit_motion(exclude_source="kst").accel_psd_m2_s3 > 0
+    with pytest.raises(ValueError, match="no trajectory"):
+        from armpose.sequence.points import fit_accel_psd
+        fit_accel_psd([np.full((5, 3), np.nan)], [np.arange(5.0)])
+    with pytest.raises(ValueError, match="covariances"):
+        PointDecoder(PointMotionModel()).push(replace(_empty(), elbow_covariance_m2=None), np.zeros(0))
+
+
+def _empty():
+    from armpose.solver.solution import BatchSolution
+    return BatchSolution.allocate(0)
