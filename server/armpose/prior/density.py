@@ -55,6 +55,23 @@ def directions(elbow_in_torso_m: np.ndarray, wrist_in_torso_m: np.ndarray, side:
     return u, f
 
 
+# A reference direction no upper arm takes (medial and slightly down: the model's DH base
+# z axis, through the torso), so the upper-arm frame below is never singular.
+REFERENCE = np.array([-0.966, -0.259, 0.0]) / np.linalg.norm([-0.966, -0.259, 0.0])
+
+
+def forearm_in_upper_arm(u: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """The forearm direction (..., 3) in a frame carried by the upper arm: z = u, x = the
+    :data:`REFERENCE` direction made orthogonal to u, y = z × x. Its polar angle is the
+    elbow flexion and its azimuth the humeral rotation (up to a constant), so a kernel on
+    it says "how bent, and which way" whatever the shoulder does."""
+    x = REFERENCE - np.sum(REFERENCE * u, axis=-1, keepdims=True) * u
+    with np.errstate(invalid="ignore", divide="ignore"):
+        x = x / np.linalg.norm(x, axis=-1, keepdims=True)
+    y = np.cross(u, x)
+    return np.stack([np.sum(f * x, -1), np.sum(f * y, -1), np.sum(f * u, -1)], axis=-1)
+
+
 def _logsumexp(a: np.ndarray, axis: int) -> np.ndarray:
     m = np.max(a, axis=axis, keepdims=True)
     return np.squeeze(m, axis) + np.log(np.sum(np.exp(a - m), axis=axis))
@@ -70,6 +87,8 @@ class PosturePrior:
         kappa_upper, kappa_fore: vMF concentrations (≈ 1 / angular bandwidth² [rad⁻²]).
         floor: weight ε of the uniform component.
         sources: names of the training sources.
+        relative: ``fore`` (and the queries' f) are forearm directions in the upper arm's
+            frame (:func:`forearm_in_upper_arm`) instead of the torso's.
     """
 
     upper: np.ndarray
@@ -79,15 +98,28 @@ class PosturePrior:
     kappa_fore: float
     floor: float = DEFAULT_FLOOR
     sources: tuple[str, ...] = ()
+    relative: bool = True
 
     @functools.cached_property
     def log_p_max(self) -> float:
         """log density at the most typical training posture [log 1/sr²]."""
-        return float(np.max(self.log_density(self.upper, self.fore)))
+        fore = self._world_fore() if self.relative else self.fore
+        return float(np.max(self.log_density(self.upper, fore)))
+
+    def _world_fore(self) -> np.ndarray:
+        """The training forearm directions back in the torso frame (inverse of
+        :func:`forearm_in_upper_arm`)."""
+        u = self.upper
+        x = REFERENCE - (u @ REFERENCE)[:, None] * u
+        x /= np.linalg.norm(x, axis=1, keepdims=True)
+        y = np.cross(u, x)
+        return self.fore[:, :1] * x + self.fore[:, 1:2] * y + self.fore[:, 2:] * u
 
     def log_density(self, u: np.ndarray, f: np.ndarray, chunk: int = 4096) -> np.ndarray:
         """log p(u, f) (...) for unit directions u, f (..., 3) [log 1/sr²]; NaN rows give NaN."""
         u, f = np.asarray(u, float), np.asarray(f, float)
+        if self.relative:
+            f = forearm_in_upper_arm(u, f)
         shape = np.broadcast_shapes(u.shape, f.shape)[:-1]
         uf = np.broadcast_to(u, shape + (3,)).reshape(-1, 3)
         ff = np.broadcast_to(f, shape + (3,)).reshape(-1, 3)
@@ -110,7 +142,7 @@ class PosturePrior:
     @classmethod
     def fit(cls, samples: dict[str, tuple[np.ndarray, np.ndarray]], max_points: int = 3000,
             kappas: tuple[float, ...] = KAPPA_GRID, floor: float = DEFAULT_FLOOR,
-            max_held_out: int = 600) -> "PosturePrior":
+            max_held_out: int = 600, relative: bool = True) -> "PosturePrior":
         """Fit to ``{source: (u (K, 3), f (K, 3))}`` directions of real postures.
 
         At most ``max_points`` kernels in all (an equal share per source, evenly spaced in
@@ -135,7 +167,8 @@ class PosturePrior:
                 pick = np.unique(np.linspace(0, len(u) - 1, min(share, len(u))).round().astype(int))
                 us.append(u[pick]), fs.append(f[pick]), ws.append(np.full(len(pick), 1.0 / len(pick)))
             w = np.concatenate(ws)
-            return np.concatenate(us), np.concatenate(fs), np.log(w / w.sum())
+            u, f = np.concatenate(us), np.concatenate(fs)
+            return u, (forearm_in_upper_arm(u, f) if relative else f), np.log(w / w.sum())
 
         names = sorted(clean)
         best, best_ll = (kappas[0], kappas[0]), -np.inf
@@ -144,23 +177,26 @@ class PosturePrior:
                 lls = []
                 if len(names) > 1:
                     for held in names:
-                        trained = cls(*pack([n for n in names if n != held]), ku, kf, floor)
+                        trained = cls(*pack([n for n in names if n != held]), ku, kf, floor, relative=relative)
                         u, f = clean[held]
                         every = max(len(u) // max_held_out, 1)
                         lls.append(np.mean(trained.log_density(u[::every], f[::every])))
                 else:
                     u, f = clean[names[0]]
-                    trained = cls(u[::2], f[::2], np.full(len(u[::2]), -np.log(len(u[::2]))), ku, kf, floor)
+                    fr = forearm_in_upper_arm(u[::2], f[::2]) if relative else f[::2]
+                    trained = cls(u[::2], fr, np.full(len(u[::2]), -np.log(len(u[::2]))), ku, kf, floor,
+                                  relative=relative)
                     lls.append(np.mean(trained.log_density(u[1::2], f[1::2])))
                 if np.mean(lls) > best_ll:
                     best, best_ll = (ku, kf), float(np.mean(lls))
-        return cls(*pack(names), best[0], best[1], floor, tuple(names))
+        return cls(*pack(names), best[0], best[1], floor, tuple(names), relative)
 
     def save(self, path: str | Path) -> None:
         """Write as ``.npz`` (float32 directions)."""
         np.savez_compressed(path, upper=self.upper.astype(np.float32), fore=self.fore.astype(np.float32),
                             log_weight=self.log_weight, kappas=np.array([self.kappa_upper, self.kappa_fore]),
-                            floor=np.array(self.floor), sources=np.array(list(self.sources)))
+                            floor=np.array(self.floor), sources=np.array(list(self.sources)),
+                            relative=np.array(self.relative))
 
     @classmethod
     def load(cls, path: str | Path) -> "PosturePrior":
@@ -168,4 +204,4 @@ class PosturePrior:
         with np.load(path, allow_pickle=False) as z:
             return cls(z["upper"].astype(float), z["fore"].astype(float), z["log_weight"].astype(float),
                        float(z["kappas"][0]), float(z["kappas"][1]), float(z["floor"]),
-                       tuple(str(s) for s in z["sources"]))
+                       tuple(str(s) for s in z["sources"]), bool(z["relative"]))
