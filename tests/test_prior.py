@@ -45,11 +45,14 @@ def test_vmf_normaliser_integrates_to_one():
         assert abs(mean - 1) < 0.02, (kappa, mean)
 
 
-def test_prior_is_normalised(box_lift_prior):
+@pytest.mark.parametrize("relative", [True, False])
+def test_prior_is_normalised(relative):
+    samples = posture_samples([load_trial("pyomeca_box_lift"), load_trial("kst_wheelchair_racing")])
+    prior = PosturePrior.fit(samples, max_points=200, relative=relative)  # few kernels: a fast integral
     rng = np.random.default_rng(1)
-    u, f = _sphere(rng, 60_000), _sphere(rng, 60_000)  # Monte Carlo over S² × S²
-    integral = np.mean(np.exp(box_lift_prior.log_density(u, f))) * (4 * np.pi) ** 2
-    assert abs(integral - 1) < 0.08, integral
+    u, f = _sphere(rng, 200_000), _sphere(rng, 200_000)  # Monte Carlo over S² × S²
+    integral = np.mean(np.exp(prior.log_density(u, f))) * (4 * np.pi) ** 2
+    assert abs(integral - 1) < 0.04, integral
 
 
 def test_prior_save_load_round_trip(tmp_path, box_lift_prior):
