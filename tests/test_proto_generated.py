@@ -11,7 +11,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 PROTO_DIR = REPO / "proto" / "armpose" / "v1"
-GENERATED = REPO / "client" / "armpose_proto" / "v1"
+GENERATED = REPO / "proto" / "python" / "armpose_proto" / "v1"
 
 
 def test_regenerating_gives_identical_files(tmp_path):

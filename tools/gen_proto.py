@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Regenerate the Python protobuf/gRPC code of ``proto/armpose/v1/*.proto``.
 
-    python tools/gen_proto.py            # write client/armpose_proto/v1/
+    python tools/gen_proto.py            # write proto/python/armpose_proto/v1/
     python tools/gen_proto.py --check    # exit 1 if the checked-in code is stale
     python tools/gen_proto.py --out DIR  # write DIR/v1/ instead (used by the tests)
 
@@ -23,7 +23,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 PROTO_ROOT = REPO / "proto"
-PACKAGE_DIR = REPO / "client" / "armpose_proto"
+PACKAGE_DIR = REPO / "proto" / "python" / "armpose_proto"
 _IMPORT = re.compile(r"^from armpose\.v1 import ", re.MULTILINE)
 _INIT = '"""Generated protobuf and gRPC code of armpose.v1 (do not edit; see tools/gen_proto.py)."""\n'
 

@@ -27,7 +27,8 @@ class FrameStatus(enum.IntEnum):
 
 
 class CandidateFlag(enum.IntFlag):
-    """Bits of a candidate's ``flags`` (armpose.v1.CandidateFlag)."""
+    """Bits of a candidate's ``flags`` (armpose.v1.CandidateFlag; tests/test_client_enums.py
+    checks every member against the proto descriptor)."""
 
     NONE = 0
     ELBOW_DOUBLE_ROOT = 1 << 0
@@ -39,6 +40,7 @@ class CandidateFlag(enum.IntFlag):
     OUTSIDE_LIMITS = 1 << 6
     GROSS_MISS = 1 << 7
     LOW_INCIDENCE = 1 << 8
+    WRIST_MISS_KEPT = 1 << 9
 
 
 @dataclass(frozen=True)
