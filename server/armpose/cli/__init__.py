@@ -10,7 +10,7 @@ import sys
 from armpose.errors import ArmPoseError
 
 # Module names under armpose.cli, in the order they appear in --help.
-COMMANDS = ["solve", "keypoints", "model", "eval", "serve", "client", "demo", "check_motion"]
+COMMANDS = ["solve", "keypoints", "model", "eval", "serve", "client", "demo", "check_motion", "corpus"]
 
 
 def build_parser() -> argparse.ArgumentParser:

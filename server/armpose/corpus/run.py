@@ -1,0 +1,173 @@
+"""Run a corpus on Dask: one task per sequence, results written as one Parquet file each.
+
+The client (this process) lists the sequences, skips those whose file already exists in
+the output directory (resumability: a file appears only once complete, written to a
+temporary name and renamed), submits the rest to a ``dask.distributed`` cluster, and
+writes each answer as it arrives (so workers need no shared filesystem). Workers load
+and solve their sequence; :class:`WarmUp` compiles the numba kernels once per worker
+before its first task. Without ``scheduler`` an embedded LocalCluster is started.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass, field, replace
+from functools import lru_cache
+from pathlib import Path
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+from distributed import Client, LocalCluster, as_completed
+from distributed.diagnostics.plugin import WorkerPlugin
+
+from armpose.api import ArmPose
+from armpose.corpus.sources import SequenceSource, discover, load_sequence
+from armpose.corpus.table import sequence_table
+from armpose.errors import ArmPoseError, InvalidInputError
+from armpose.sequence import decode
+
+_UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
+
+
+@lru_cache(maxsize=4)
+def _solver(model: str | None) -> ArmPose:
+    """One ArmPose per process and model file (tasks on a worker share it)."""
+    return ArmPose(model)
+
+
+class WarmUp(WorkerPlugin):
+    """Worker plugin: load the model and run :func:`armpose.runtime.warm_up` once per worker."""
+
+    name = "armpose-warm-up"
+
+    def __init__(self, model: str | None = None):
+        self.model = model
+
+    def setup(self, worker) -> None:  # noqa: D401 - distributed's hook
+        from armpose.runtime import warm_up
+
+        warm_up(_solver(self.model).spec)
+
+
+def solve_source(source: SequenceSource, model: str | None = None, method: str = "viterbi",
+                 fps: float = 30.0) -> tuple[str, pa.Table | None, str | None]:
+    """Load, solve and decode one sequence: ``(sequence_id, table, None)``, or
+    ``(sequence_id, None, error message)`` when the source is bad (the run goes on)."""
+    try:
+        seq = load_sequence(source, fps)
+        solver = _solver(model)
+        request = seq.request
+        if method == "viterbi":  # as TrackSequence: covariances and kept wrist misses for the decoder
+            request = replace(request, options=replace(request.options, covariance=True, keep_wrist_misses=True))
+        solution = solver.solve_batch(request)
+        chosen = decode(solver.spec, solution, seq.timestamps_s, method)
+        return source.sequence_id, sequence_table(source.sequence_id, solution, seq.timestamps_s, chosen), None
+    except ArmPoseError as exc:
+        return source.sequence_id, None, f"{source.path}: {exc}"
+
+
+def output_file(out_dir: Path, sequence_id: str) -> Path:
+    """Where a sequence's rows go: ``out_dir/<id with / as __>.parquet``."""
+    return out_dir / (_UNSAFE.sub("_", sequence_id.replace("/", "__")) + ".parquet")
+
+
+def write_table(path: Path, table: pa.Table) -> None:
+    """Write atomically: a half-written file never looks done to a resumed run."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    pq.write_table(table, tmp)
+    os.replace(tmp, path)
+
+
+@dataclass
+class CorpusReport:
+    """What a run did: ids solved now, skipped (already written), failed (id, message)."""
+
+    solved: list[str] = field(default_factory=list)
+    skipped: list[str] = field(default_factory=list)
+    failed: list[tuple[str, str]] = field(default_factory=list)
+    frames: int = 0
+
+
+def run_corpus(paths: list[str | Path], out: str | Path, *, scheduler: str | Client | None = None,
+               workers: int | None = None, processes: bool = True, model: str | None = None,
+               method: str = "viterbi", fps: float = 30.0, progress: bool = True) -> CorpusReport:
+    """Solve and decode every sequence of ``paths`` into the Parquet dataset ``out`` (a directory).
+
+    Args:
+        paths: source files or directories (:func:`armpose.corpus.sources.discover`).
+        out: output directory (created); one ``.parquet`` file per sequence.
+        scheduler: ``tcp://host:port`` of a running Dask scheduler, or a ``Client``;
+            None starts a LocalCluster of ``workers`` workers (default: CPU count),
+            one thread each, in ``processes`` (False: threads of this process).
+        model: model file for every worker (default: the embedded model).
+        method: decoder (``viterbi``, ``greedy`` or ``single``).
+        fps: frame rate of sources without timestamps [frames/s].
+        progress: show a tqdm bar on stderr.
+    """
+    if method not in ("viterbi", "greedy", "single"):
+        raise InvalidInputError("method", f"must be viterbi, greedy or single, got {method!r}")
+    if not fps > 0:
+        raise InvalidInputError("fps", f"must be > 0, got {fps}")
+    sources = discover(paths)
+    out_dir = Path(out)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InvalidInputError("out", f"{out_dir} exists and is not a directory")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files = {output_file(out_dir, s.sequence_id): s for s in sources}
+    if len(files) != len(sources):
+        raise InvalidInputError("sources", "two sequence ids map to the same output file name")
+    report = CorpusReport(skipped=[s.sequence_id for f, s in files.items() if f.exists()])
+    pending = [s for f, s in files.items() if not f.exists()]
+    if not pending:
+        return report
+    with _client(scheduler, workers, processes) as client:
+        client.register_plugin(WarmUp(model), name=f"{WarmUp.name}-{model}")
+        futures = client.map(solve_source, pending, model=model, method=method, fps=fps, pure=False,
+                             key=[f"armpose-corpus-{i}-{s.sequence_id}" for i, s in enumerate(pending)])
+        bar = _bar(len(pending), progress)
+        for future, (sequence_id, table, error) in as_completed(futures, with_results=True):
+            if table is None:
+                report.failed.append((sequence_id, error or "unknown error"))
+            else:
+                write_table(output_file(out_dir, sequence_id), table)
+                report.solved.append(sequence_id)
+                report.frames += table.num_rows
+                bar.set_postfix(frames=report.frames, refresh=False)
+            future.release()
+            bar.update(1)
+        bar.close()
+    report.solved.sort()
+    report.failed.sort()
+    return report
+
+
+class _client:
+    """Context manager: a Client on the given scheduler, or on a LocalCluster started here."""
+
+    def __init__(self, scheduler, workers: int | None, processes: bool):
+        self.scheduler, self.workers, self.processes = scheduler, workers, processes
+        self.cluster = self.client = None
+
+    def __enter__(self) -> Client:
+        if isinstance(self.scheduler, Client):
+            return self.scheduler
+        if self.scheduler:
+            self.client = Client(self.scheduler)
+        else:
+            self.cluster = LocalCluster(n_workers=self.workers or os.cpu_count() or 1, threads_per_worker=1,
+                                        processes=self.processes, dashboard_address=None)
+            self.client = Client(self.cluster)
+        return self.client
+
+    def __exit__(self, *exc) -> None:
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+def _bar(total: int, enabled: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="seq", desc="armpose corpus", disable=not enabled, dynamic_ncols=True)
