@@ -6,7 +6,11 @@
 # Steps: native deps (.ci/install-native-deps.sh), shared vectors up to date
 # (tools/gen_vectors.py --check), `armpose serve --host 127.0.0.1 --port 0` (port read
 # from its log), wait for grpc.health.v1 SERVING, C++ configure/build/ctest, Go
-# gen/vet/test, both example programs once, server stopped (SIGTERM) on exit.
+# generated code up to date (gen.sh + git diff), build/vet/test, both example programs
+# once, then the consumer checks from outside the tree (tests/consumers/): the C++ client
+# installed to a temporary prefix and used through find_package(armpose_client), a Go
+# module that requires the client through a replace with no protoc on PATH, both
+# compared with the Python client's answer; server stopped (SIGTERM) on exit.
 #
 # Environment:
 #   PYTHON                     python with armpose installed (default <repo>/.venv/bin/python)
@@ -116,13 +120,72 @@ cpp_example() {
     && head -n 3 "$LOG_DIR/cpp-example.log"
 }
 
-go_build() { (cd client/go && ./gen.sh >/dev/null && go build ./... && go vet ./...); }
+# The generated Go code is committed (consumers need no protoc): regenerating must not
+# change it (the protoc version line in the headers is ignored: it names the local protoc).
+go_generated_up_to_date() {
+  (cd client/go && ./gen.sh >/dev/null) || return 1
+  git diff --exit-code -I '^//[[:space:]]+protoc[[:space:]]+v' -- client/go/armposepb || { log "run client/go/gen.sh and commit"; return 1; }
+  local untracked
+  untracked="$(git ls-files --others --exclude-standard -- client/go/armposepb)"
+  [ -z "$untracked" ] || { log "uncommitted generated files: $untracked"; return 1; }
+}
+
+go_build() { (cd client/go && go build ./... && go vet ./...); }
 
 go_test() { (cd client/go && go test -count=1 ./...); }
 
 go_example() {
   (cd client/go && go run ./cmd/armpose-example -batch ../../tests/vectors/sequence_left_distorted_12.json) \
     >"$LOG_DIR/go-example.log" && head -n 3 "$LOG_DIR/go-example.log"
+}
+
+CONSUMER_DIR="$(mktemp -d)"
+trap 'cleanup; rm -rf "$CONSUMER_DIR"' EXIT
+
+# What the Python client answers: the line both consumers must print.
+python_reference() {
+  "$PY" - "$ARMPOSE_SERVER" >"$CONSUMER_DIR/expected.txt" <<'EOF'
+import sys
+from armpose_client import ArmPoseClient
+with ArmPoseClient(sys.argv[1]) as c:
+    e, w = c.forward_kinematics([3.6, 1.3, 1.57, 1.2])
+    print(f"model {c.get_model().name}")
+    print("elbow " + " ".join(f"{v:.12f}" for v in e) + " wrist " + " ".join(f"{v:.12f}" for v in w))
+EOF
+  cat "$CONSUMER_DIR/expected.txt"
+}
+
+same_as_python() { diff -u "$CONSUMER_DIR/expected.txt" "$1" && head -n 2 "$1"; }
+
+cpp_install_and_consume() {
+  local prefix="$CONSUMER_DIR/prefix" src="$CONSUMER_DIR/cpp" build="$CONSUMER_DIR/cpp-build"
+  cmake --install "$BUILD_DIR" --prefix "$prefix" >"$LOG_DIR/cpp-install.log" 2>&1 \
+    || { cat "$LOG_DIR/cpp-install.log"; return 1; }
+  cp -r tests/consumers/cpp "$src"
+  cmake -S "$src" -B "$build" -DCMAKE_PREFIX_PATH="$prefix" >"$LOG_DIR/cpp-consumer.log" 2>&1 \
+    && cmake --build "$build" -j"$(nproc)" >>"$LOG_DIR/cpp-consumer.log" 2>&1 \
+    || { tail -n 40 "$LOG_DIR/cpp-consumer.log"; return 1; }
+  "$build/consumer" "$ARMPOSE_SERVER" >"$CONSUMER_DIR/cpp.txt" && same_as_python "$CONSUMER_DIR/cpp.txt"
+}
+
+go_consume() {
+  local dir="$CONSUMER_DIR/go" gobin
+  gobin="$(dirname "$(command -v go)")"
+  mkdir -p "$dir" && cp tests/consumers/go/main.go "$dir/"
+  cat >"$dir/go.mod" <<EOF
+module example.com/armpose-consumer
+
+go 1.26.0
+
+require github.com/armpose/armpose/client/go v0.1.0
+
+replace github.com/armpose/armpose/client/go => $REPO/client/go
+EOF
+  # PATH holds the go tool only: no protoc, no protoc-gen-go(-grpc), no C compiler.
+  (cd "$dir" && env PATH="$gobin" CGO_ENABLED=0 go mod tidy >"$LOG_DIR/go-consumer.log" 2>&1 \
+     && env PATH="$gobin" CGO_ENABLED=0 go build -o consumer . >>"$LOG_DIR/go-consumer.log" 2>&1) \
+    || { cat "$LOG_DIR/go-consumer.log"; return 1; }
+  "$dir/consumer" "$ARMPOSE_SERVER" >"$CONSUMER_DIR/go.txt" && same_as_python "$CONSUMER_DIR/go.txt"
 }
 
 t_start=$SECONDS
@@ -134,8 +197,12 @@ if [ -z "${ARMPOSE_SERVER:-}" ]; then
   step "start server" start_server || exit 1
 fi
 step "server healthy" wait_healthy || exit 1
-step "C++ build" cpp_build && { step "C++ tests (ctest)" cpp_test; step "C++ example" cpp_example; }
-step "Go build + vet" go_build && { step "Go tests" go_test; step "Go example" go_example; }
+step "Python client reference" python_reference
+step "C++ build" cpp_build && { step "C++ tests (ctest)" cpp_test; step "C++ example" cpp_example;
+                                step "C++ install + find_package consumer" cpp_install_and_consume; }
+step "Go generated code up to date" go_generated_up_to_date
+step "Go build + vet" go_build && { step "Go tests" go_test; step "Go example" go_example;
+                                    step "Go consumer (replace, no protoc)" go_consume; }
 
 log "total $((SECONDS - t_start)) s"
 if [ "${#failures[@]}" -gt 0 ]; then

@@ -1,13 +1,27 @@
 cmake_minimum_required(VERSION 3.18)
 
-project(armpose_client_cpp LANGUAGES CXX)
+project(armpose_client_cpp VERSION 0.1.0 LANGUAGES CXX)
 
 # ---------------------------------------------------------------------------
 # Options
 # ---------------------------------------------------------------------------
 set(ARMPOSE_PROTO_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../../proto" CACHE PATH
     "Import root of the .proto files (stubs are generated from armpose/v1/*.proto under it)")
-option(ARMPOSE_BUILD_TESTS "Build the GoogleTest test executables" ON)
+# Tests are on when this is the top-level project, off when consumed (add_subdirectory /
+# FetchContent), so a consumer never needs GoogleTest. ARMPOSE_CLIENT_BUILD_TESTS is the
+# same switch under the name consumers expect; either one turns them on.
+if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
+  set(_armpose_top_level ON)
+else()
+  set(_armpose_top_level OFF)
+endif()
+option(ARMPOSE_BUILD_TESTS "Build the GoogleTest test executables" ${_armpose_top_level})
+option(ARMPOSE_CLIENT_BUILD_TESTS "Alias of ARMPOSE_BUILD_TESTS" OFF)
+option(ARMPOSE_CLIENT_INSTALL "Generate install rules and the armpose_client CMake package" ${_armpose_top_level})
+option(ARMPOSE_BUILD_EXAMPLES "Build the armpose_example program" ${_armpose_top_level})
+if(ARMPOSE_CLIENT_BUILD_TESTS)
+  set(ARMPOSE_BUILD_TESTS ON)
+endif()
 option(ARMPOSE_USE_PKGCONFIG "Skip find_package(gRPC CONFIG) and use pkg-config grpc++/protobuf" OFF)
 set(ARMPOSE_SERVER "" CACHE STRING
     "host:port of the ArmPose server baked into the ctest environment (empty: ctest passes its own ARMPOSE_SERVER env var through)")
@@ -44,6 +58,7 @@ if(NOT ARMPOSE_USE_PKGCONFIG)
     set(_armpose_grpc_version "${gRPC_VERSION}")
     set(_armpose_wkt_include_dirs ${Protobuf_INCLUDE_DIRS})
     set(_armpose_found_via "CMake config (gRPCConfig.cmake + FindProtobuf)")
+    set(ARMPOSE_DEPS_VIA "config")  # read by the installed armpose_clientConfig.cmake
   endif()
 endif()
 
@@ -58,6 +73,7 @@ if(NOT _armpose_found_via)
   pkg_get_variable(_armpose_pc_pb_includedir protobuf includedir)
   set(_armpose_wkt_include_dirs ${ARMPOSE_PC_PROTOBUF_INCLUDE_DIRS} ${_armpose_pc_pb_includedir})
   set(_armpose_found_via "pkg-config (grpc++, protobuf)")
+  set(ARMPOSE_DEPS_VIA "pkgconfig")
 endif()
 
 # protoc and grpc_cpp_plugin must come from the SAME protobuf/gRPC as the
@@ -147,7 +163,7 @@ foreach(_proto IN LISTS ARMPOSE_PROTO_FILES)
 endforeach()
 
 add_library(armpose_proto STATIC ${ARMPOSE_GEN_SRCS} ${ARMPOSE_GEN_HDRS})
-target_include_directories(armpose_proto PUBLIC "${ARMPOSE_GEN_DIR}")
+target_include_directories(armpose_proto PUBLIC "$<BUILD_INTERFACE:${ARMPOSE_GEN_DIR}>" "$<INSTALL_INTERFACE:include>")
 target_link_libraries(armpose_proto PUBLIC armpose::grpcpp armpose::protobuf Threads::Threads)
 # Generated code is not ours to lint.
 set_target_properties(armpose_proto PROPERTIES CXX_CLANG_TIDY "" CXX_CPPCHECK "")
@@ -162,7 +178,7 @@ file(GLOB ARMPOSE_CLIENT_SRCS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src
 if(ARMPOSE_CLIENT_SRCS)
   add_library(armpose_client ${ARMPOSE_CLIENT_SRCS})
   target_include_directories(armpose_client
-    PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include"
+    PUBLIC "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>" "$<INSTALL_INTERFACE:include>"
     PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
   target_link_libraries(armpose_client PUBLIC armpose_proto nlohmann_json::nlohmann_json)
 else()
@@ -176,8 +192,10 @@ add_library(armpose::client ALIAS armpose_client)
 # ---------------------------------------------------------------------------
 # Example: armpose_example [--server host:port] request.json
 # ---------------------------------------------------------------------------
-add_executable(armpose_example "${CMAKE_CURRENT_SOURCE_DIR}/examples/armpose_example.cpp")
-target_link_libraries(armpose_example PRIVATE armpose_client)
+if(ARMPOSE_BUILD_EXAMPLES)
+  add_executable(armpose_example "${CMAKE_CURRENT_SOURCE_DIR}/examples/armpose_example.cpp")
+  target_link_libraries(armpose_example PRIVATE armpose_client)
+endif()
 
 # ---------------------------------------------------------------------------
 # Tests: every tests/*.cpp is linked into one GoogleTest executable.
@@ -207,4 +225,38 @@ if(ARMPOSE_BUILD_TESTS)
   else()
     message(STATUS "ArmPose: no tests/*.cpp yet, no test executable")
   endif()
+endif()
+
+# ---------------------------------------------------------------------------
+# Install + export: cmake --install <build> --prefix P, then in a consumer
+#   find_package(armpose_client CONFIG REQUIRED)   # CMAKE_PREFIX_PATH=P
+#   target_link_libraries(app PRIVATE armpose::client)
+# Installs the libraries, include/armpose/*.h, the generated include/armpose/v1/*.pb.h
+# and lib/cmake/armpose_client/ (targets + a config that finds protobuf/gRPC the way
+# this build did). Targets: armpose::client, armpose::proto.
+# ---------------------------------------------------------------------------
+if(ARMPOSE_CLIENT_INSTALL)
+  include(GNUInstallDirs)
+  include(CMakePackageConfigHelpers)
+  set_target_properties(armpose_client PROPERTIES EXPORT_NAME client)
+  set_target_properties(armpose_proto PROPERTIES EXPORT_NAME proto)
+  set_target_properties(armpose_deps_protobuf PROPERTIES EXPORT_NAME deps_protobuf)
+  set_target_properties(armpose_deps_grpcpp PROPERTIES EXPORT_NAME deps_grpcpp)
+  set(ARMPOSE_CMAKE_DIR "${CMAKE_INSTALL_LIBDIR}/cmake/armpose_client")
+  install(TARGETS armpose_client armpose_proto armpose_deps_protobuf armpose_deps_grpcpp
+          EXPORT armpose_clientTargets
+          ARCHIVE DESTINATION "${CMAKE_INSTALL_LIBDIR}"
+          LIBRARY DESTINATION "${CMAKE_INSTALL_LIBDIR}"
+          RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}")
+  install(DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/include/armpose" DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}"
+          FILES_MATCHING PATTERN "*.h")
+  install(FILES ${ARMPOSE_GEN_HDRS} DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}/armpose/v1")
+  install(EXPORT armpose_clientTargets NAMESPACE armpose:: DESTINATION "${ARMPOSE_CMAKE_DIR}")
+  configure_package_config_file("${CMAKE_CURRENT_SOURCE_DIR}/cmake/armpose_clientConfig.cmake.in"
+    "${CMAKE_CURRENT_BINARY_DIR}/armpose_clientConfig.cmake" INSTALL_DESTINATION "${ARMPOSE_CMAKE_DIR}")
+  write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/armpose_clientConfigVersion.cmake"
+    COMPATIBILITY SameMinorVersion)
+  install(FILES "${CMAKE_CURRENT_BINARY_DIR}/armpose_clientConfig.cmake"
+                "${CMAKE_CURRENT_BINARY_DIR}/armpose_clientConfigVersion.cmake"
+          DESTINATION "${ARMPOSE_CMAKE_DIR}")
 endif()

@@ -1,21 +1,26 @@
-# Go client for armpose.v1.  `make` = gen + build + vet + test.
+# Go client for armpose.v1.  `make` = build + vet + test (the generated armposepb/ is
+# committed); `make gen` regenerates it, `make check-gen` fails when it is stale.
 # PROTO_DIR: import root holding armpose/v1/*.proto (default ../../proto).
 PROTO_DIR ?= $(CURDIR)/../../proto
 
-.PHONY: all gen build vet test clean
-all: gen build vet test
+.PHONY: all gen check-gen build vet test clean
+all: build vet test
 
 gen:
 	./gen.sh "$(PROTO_DIR)"
 
-build: gen
+check-gen: gen
+	git diff --exit-code -I '^//[[:space:]]+protoc[[:space:]]+v' -- armposepb
+	test -z "$$(git ls-files --others --exclude-standard -- armposepb)"
+
+build:
 	go build ./...
 
-vet: gen
+vet:
 	go vet ./...
 
-test: gen
+test:
 	go test ./...
 
 clean:
-	rm -f armposepb/*.pb.go
+	rm -rf bin

@@ -1,0 +1,6 @@
+cmake_minimum_required(VERSION 3.18)
+project(armpose_consumer LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 17)
+find_package(armpose_client 0.1 CONFIG REQUIRED)
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE armpose::client)
