@@ -148,6 +148,23 @@ class ArmPoseClient:
     def __exit__(self, *exc) -> None:
         self.close()
 
+    @classmethod
+    def replicas(cls, replicas: str | Iterable[str], *, max_attempts: int = 4, **kwargs) -> "ArmPoseClient":
+        """A client balancing over several replicas with gRPC ``round_robin``, retrying the
+        idempotent unary calls on UNAVAILABLE (:mod:`armpose_client.balancing`).
+
+        Args:
+            replicas: ``["127.0.0.1:p1", "127.0.0.1:p2", ...]`` or one target such as
+                ``"dns:///armpose-headless:50051"``.
+            max_attempts: attempts per unary call, the first included (2..5).
+            kwargs: as for the constructor (``timeout_s``, ``credentials``, ``options``...).
+        """
+        from armpose_client.balancing import channel_options, replicas_target
+
+        target = replicas_target(replicas if isinstance(replicas, str) else list(replicas))
+        options = channel_options(max_attempts) + list(kwargs.pop("options", None) or [])
+        return cls(target, options=options, **kwargs)
+
     def _call(self, rpc, request, timeout_s):
         try:
             return rpc(request, timeout=self.timeout_s if timeout_s is None else timeout_s)
