@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: demo test test-python test-clients bench results proto urdf clean
+.PHONY: demo test test-python test-clients bench results proto urdf image clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -36,6 +36,10 @@ results: $(STAMP)
 ## Regenerate generated files.
 proto: $(STAMP)
 	$(BIN)/python tools/gen_proto.py
+
+## The server image (deploy/Dockerfile); skips with a message where no container engine answers.
+image:
+	bash .ci/build-image.sh armpose:0.1.0
 
 urdf: $(STAMP)
 	$(BIN)/armpose model urdf > models/human_arm.urdf

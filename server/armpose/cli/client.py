@@ -17,7 +17,7 @@ def register(sub) -> None:
     p.add_argument("--target", default="127.0.0.1:50051", help="server host:port (default %(default)s)")
     p.add_argument("--timeout-s", type=float, default=30.0, help="deadline per call [s]")
     what = p.add_subparsers(dest="call", required=True, metavar="CALL")
-    what.add_parser("health", help="print the server's health status")
+    what.add_parser("health", help="print the server's health status (exit 1 unless SERVING: a probe)")
     what.add_parser("model", help="print the server's arm model")
     s = what.add_parser("solve", help="solve one frame: JSON {camera, elbow_px, wrist_px, shoulder_in_camera_m | "
                                       "shoulder_px [+ shoulder_depth_m], side?, best_only?}")
@@ -76,4 +76,5 @@ def run(args) -> int:
         return 2
     json.dump(out, sys.stdout, indent=2)
     sys.stdout.write("\n")
-    return 0
+    # health is a probe (deploy/Dockerfile HEALTHCHECK): exit 1 unless SERVING
+    return 1 if args.call == "health" and out["status"] != "SERVING" else 0
