@@ -41,7 +41,7 @@ with ArmPoseClient(target, timeout_s=20) as client:
         camera, np.array([f["elbow_px"] for f in frames]), np.array([f["wrist_px"] for f in frames]),
         shoulder_in_camera_m=np.array([f["shoulder"]["position_in_camera_m"] for f in frames]),
         upper_arm_m=req["upper_arm_m"], forearm_m=req["forearm_m"],
-        rotation_camera_body=np.array(req.get("rotation_camera_body", req.get("torso_rotation"))), side=req["side"])
+        rotation_camera_body=np.array(req.get("R_camera_body", req.get("torso_rotation"))), side=req["side"])
 print(json.dumps({"module": armpose_client.__file__, "n": result.n,
                   "elbow": result.candidates.elbow_in_camera_m[:, 0].tolist(),
                   "wrist": result.candidates.wrist_in_camera_m[:, 0].tolist(),

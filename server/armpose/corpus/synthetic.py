@@ -15,8 +15,9 @@ from armpose.synthetic import add_noise, gesture_sequence, random_scene
 
 def camera_json(camera: Camera) -> dict:
     """A camera in the JSON request schema (docs/JSON.md)."""
-    return {"fx": camera.fx, "fy": camera.fy, "cx": camera.cx, "cy": camera.cy, "skew": camera.skew,
-            "distortion": list(camera.distortion), "width": camera.width, "height": camera.height}
+    return {"fx_px": camera.fx_px, "fy_px": camera.fy_px, "cx_px": camera.cx_px, "cy_px": camera.cy_px,
+            "skew_px": camera.skew_px, "distortion": list(camera.distortion), "width_px": camera.width_px,
+            "height_px": camera.height_px}
 
 
 def synthetic_request(spec: ArmModelSpec, seed: int, n_frames: int, sigma_px: float = 1.0) -> dict:
@@ -32,7 +33,7 @@ def synthetic_request(spec: ArmModelSpec, seed: int, n_frames: int, sigma_px: fl
     return {
         "camera": camera_json(scene.camera), "side": scene.side,
         "upper_arm_m": scene.upper_arm_m, "forearm_m": scene.forearm_m,
-        "torso_rotation": scene.rotation_camera_body.tolist(),
+        "R_camera_body": scene.R_camera_body.tolist(),
         "frames": [{"elbow_px": e.tolist(), "wrist_px": w.tolist(), "shoulder": shoulder, "timestamp_s": float(t)}
                    for e, w, t in zip(elbow_px, wrist_px, times)],
     }
