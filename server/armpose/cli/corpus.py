@@ -14,6 +14,8 @@ def register(sub) -> None:
                    help="output Parquet dataset: a directory, one file per sequence (existing ones are skipped)")
     p.add_argument("--scheduler", help="tcp://host:port of a Dask scheduler (default: an embedded LocalCluster)")
     p.add_argument("--workers", type=int, help="LocalCluster worker processes (default: CPU count)")
+    p.add_argument("--sequences-per-task", type=int,
+                   help="whole sequences per Dask task (default: ~8 tasks per worker, <= 32 each)")
     p.add_argument("--method", default="viterbi", choices=["viterbi", "greedy", "single"], help="decoder")
     p.add_argument("--fps", type=float, default=30.0, help="frame rate of sources without timestamp_s")
     p.add_argument("--model", help="model file (default: embedded human-arm model)")
@@ -27,7 +29,8 @@ def run(args) -> int:
     if args.workers is not None and args.workers < 1:
         raise InvalidInputError("--workers", f"must be >= 1, got {args.workers}")
     report = run_corpus(args.sources, args.out, scheduler=args.scheduler, workers=args.workers, model=args.model,
-                        method=args.method, fps=args.fps, progress=not args.no_progress)
+                        method=args.method, fps=args.fps, sequences_per_task=args.sequences_per_task,
+                        progress=not args.no_progress)
     print(f"armpose corpus: {len(report.solved)} solved ({report.frames} frames), {len(report.skipped)} skipped "
           f"(already in {args.out}), {len(report.failed)} failed", file=sys.stderr)
     for sequence_id, message in report.failed:

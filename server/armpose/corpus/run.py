@@ -2,16 +2,19 @@
 
 The client (this process) lists the sequences, skips those whose file already exists in
 the output directory (resumability: a file appears only once complete, written to a
-temporary name and renamed), submits the rest to a ``dask.distributed`` cluster, and
-writes each answer as it arrives (so workers need no shared filesystem). Workers load
-and solve their sequence; :class:`WarmUp` compiles the numba kernels once per worker
-before its first task. Without ``scheduler`` an embedded LocalCluster is started.
+temporary name and renamed), and submits the rest to a ``dask.distributed`` cluster in
+tasks of a few whole sequences. Workers load, solve, decode and write their sequences
+(as ``dask.dataframe.to_parquet`` does: the writes run in parallel, so on a real cluster
+the output directory must be on storage every worker and the client see) and send back
+only ids, row counts and errors. :class:`WarmUp` compiles the numba kernels once per
+worker before its first task. Without ``scheduler`` an embedded LocalCluster is started.
 """
 
 from __future__ import annotations
 
 import os
 import re
+import threading
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from pathlib import Path
@@ -67,6 +70,19 @@ def solve_source(source: SequenceSource, model: str | None = None, method: str =
         return source.sequence_id, None, f"{source.path}: {exc}"
 
 
+def solve_and_write(sources: list[SequenceSource], out_dir: str, model: str | None = None, method: str = "viterbi",
+                    fps: float = 30.0) -> list[tuple[str, int, str | None]]:
+    """One Dask task: :func:`solve_source` and :func:`write_table` for a few sequences;
+    returns ``(sequence_id, rows written, error or None)`` for each."""
+    done = []
+    for source in sources:
+        sequence_id, table, error = solve_source(source, model, method, fps)
+        if table is not None:
+            write_table(output_file(Path(out_dir), sequence_id), table)
+        done.append((sequence_id, 0 if table is None else table.num_rows, error))
+    return done
+
+
 def output_file(out_dir: Path, sequence_id: str) -> Path:
     """Where a sequence's rows go: ``out_dir/<id with / as __>.parquet``."""
     return out_dir / (_UNSAFE.sub("_", sequence_id.replace("/", "__")) + ".parquet")
@@ -74,7 +90,7 @@ def output_file(out_dir: Path, sequence_id: str) -> Path:
 
 def write_table(path: Path, table: pa.Table) -> None:
     """Write atomically: a half-written file never looks done to a resumed run."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{threading.get_ident()}.tmp")
     pq.write_table(table, tmp)
     os.replace(tmp, path)
 
@@ -91,7 +107,8 @@ class CorpusReport:
 
 def run_corpus(paths: list[str | Path], out: str | Path, *, scheduler: str | Client | None = None,
                workers: int | None = None, processes: bool = True, model: str | None = None,
-               method: str = "viterbi", fps: float = 30.0, progress: bool = True) -> CorpusReport:
+               method: str = "viterbi", fps: float = 30.0, sequences_per_task: int | None = None,
+               progress: bool = True) -> CorpusReport:
     """Solve and decode every sequence of ``paths`` into the Parquet dataset ``out`` (a directory).
 
     Args:
@@ -103,12 +120,17 @@ def run_corpus(paths: list[str | Path], out: str | Path, *, scheduler: str | Cli
         model: model file for every worker (default: the embedded model).
         method: decoder (``viterbi``, ``greedy`` or ``single``).
         fps: frame rate of sources without timestamps [frames/s].
+        sequences_per_task: whole sequences per Dask task (default: enough tasks for
+            8 per worker thread, at most 32 sequences each); results are still written
+            (and resumed) sequence by sequence.
         progress: show a tqdm bar on stderr.
     """
     if method not in ("viterbi", "greedy", "single"):
         raise InvalidInputError("method", f"must be viterbi, greedy or single, got {method!r}")
     if not fps > 0:
         raise InvalidInputError("fps", f"must be > 0, got {fps}")
+    if sequences_per_task is not None and sequences_per_task < 1:
+        raise InvalidInputError("sequences_per_task", f"must be >= 1, got {sequences_per_task}")
     sources = discover(paths)
     out_dir = Path(out)
     if out_dir.exists() and not out_dir.is_dir():
@@ -123,23 +145,31 @@ def run_corpus(paths: list[str | Path], out: str | Path, *, scheduler: str | Cli
         return report
     with _client(scheduler, workers, processes) as client:
         client.register_plugin(WarmUp(model), name=f"{WarmUp.name}-{model}")
-        futures = client.map(solve_source, pending, model=model, method=method, fps=fps, pure=False,
-                             key=[f"armpose-corpus-{i}-{s.sequence_id}" for i, s in enumerate(pending)])
+        per_task = sequences_per_task or _auto_per_task(len(pending), sum(client.nthreads().values()))
+        groups = [pending[i:i + per_task] for i in range(0, len(pending), per_task)]
+        futures = client.map(solve_and_write, groups, out_dir=str(out_dir.resolve()), model=model, method=method,
+                             fps=fps, pure=False,
+                             key=[f"armpose-corpus-{i}-{g[0].sequence_id}" for i, g in enumerate(groups)])
         bar = _bar(len(pending), progress)
-        for future, (sequence_id, table, error) in as_completed(futures, with_results=True):
-            if table is None:
-                report.failed.append((sequence_id, error or "unknown error"))
-            else:
-                write_table(output_file(out_dir, sequence_id), table)
-                report.solved.append(sequence_id)
-                report.frames += table.num_rows
-                bar.set_postfix(frames=report.frames, refresh=False)
+        for future, results in as_completed(futures, with_results=True):
+            for sequence_id, rows, error in results:
+                if error is not None:
+                    report.failed.append((sequence_id, error))
+                else:
+                    report.solved.append(sequence_id)
+                    report.frames += rows
             future.release()
-            bar.update(1)
+            bar.set_postfix(frames=report.frames, refresh=False)
+            bar.update(len(results))
         bar.close()
     report.solved.sort()
     report.failed.sort()
     return report
+
+
+def _auto_per_task(pending: int, threads: int) -> int:
+    """Sequences per task: about 8 tasks per worker thread (load balance), <= 32 each."""
+    return max(1, min(32, pending // (8 * max(threads, 1))))
 
 
 class _client:
