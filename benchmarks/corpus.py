@@ -18,6 +18,7 @@ that each Dask output, read back from Parquet, equals the one-process answers.
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -99,7 +100,8 @@ def main() -> None:
         serial_s, tables = one_process(sources, Path(tmp) / "serial")
         frames = sum(t.num_rows for t in tables.values())
         print(f"# corpus: {args.sequences} sequences, {frames} frames ({args.frames[0]}-{args.frames[1]} per "
-              f"sequence), Viterbi; {machine_markdown()}")
+              f"sequence), Viterbi; {machine_markdown()} Load average at start: "
+              f"{' '.join(f'{x:.1f}' for x in os.getloadavg())} (shared machine: compare rows of one run only)")
         print(f"{'path':<28} {'start s':>8} {'run s':>8} {'frames/s':>10} {'vs 1 proc':>9} {'identical':>9}")
         print(f"{'one process':<28} {'-':>8} {serial_s:8.2f} {frames / serial_s:10.0f} {1.0:9.2f} {'(ref)':>9}")
         overhead = {}
