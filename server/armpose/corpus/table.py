@@ -20,8 +20,8 @@ from __future__ import annotations
 import numpy as np
 import pyarrow as pa
 
-from armpose.flags import CandidateFlag, FrameStatus
-from armpose.solution import BatchSolution
+from armpose.solver.flags import CandidateFlag, FrameStatus
+from armpose.solver.solution import BatchSolution
 
 COST_PARTS = ("limit", "comfort", "geometry", "motion")
 _POINTS = ("elbow_in_camera_m", "wrist_in_camera_m", "elbow_in_torso_m", "wrist_in_torso_m")
