@@ -168,14 +168,15 @@ cpp_install_and_consume() {
   "$build/consumer" "$ARMPOSE_SERVER" >"$CONSUMER_DIR/cpp.txt" && same_as_python "$CONSUMER_DIR/cpp.txt"
 }
 
-# As FetchContent / add_subdirectory would: tests and example off, no GoogleTest looked for.
+# As FetchContent / add_subdirectory would: tests and example off, no GoogleTest looked
+# for. Configure only (what is checked is decided there; the find_package consumer above
+# already builds and runs the same program; a second full build would cost minutes).
 cpp_subdirectory_consume() {
   local src="$CONSUMER_DIR/cpp-sub" build="$CONSUMER_DIR/cpp-sub-build"
   cp -r tests/consumers/cpp "$src"
   cmake -S "$src" -B "$build" -DARMPOSE_CLIENT_SOURCE_DIR="$REPO/client/cpp" >"$LOG_DIR/cpp-subdir.log" 2>&1 \
-    && cmake --build "$build" -j"$(nproc)" >>"$LOG_DIR/cpp-subdir.log" 2>&1 \
     || { tail -n 40 "$LOG_DIR/cpp-subdir.log"; return 1; }
-  "$build/consumer" "$ARMPOSE_SERVER" >"$CONSUMER_DIR/cpp-sub.txt" && same_as_python "$CONSUMER_DIR/cpp-sub.txt"
+  grep -q "ArmPose: protobuf" "$LOG_DIR/cpp-subdir.log" && ! grep -qi "gtest" "$build/CMakeCache.txt"
 }
 
 go_consume() {
@@ -210,7 +211,7 @@ step "server healthy" wait_healthy || exit 1
 step "Python client reference" python_reference
 step "C++ build" cpp_build && { step "C++ tests (ctest)" cpp_test; step "C++ example" cpp_example;
                                 step "C++ install + find_package consumer" cpp_install_and_consume;
-                                step "C++ add_subdirectory consumer (tests off)" cpp_subdirectory_consume; }
+                                step "C++ add_subdirectory consumer (tests off, configure)" cpp_subdirectory_consume; }
 step "Go generated code up to date" go_generated_up_to_date
 step "Go build + vet" go_build && { step "Go tests" go_test; step "Go example" go_example;
                                     step "Go consumer (replace, no protoc)" go_consume; }
