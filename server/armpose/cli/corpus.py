@@ -28,9 +28,16 @@ def run(args) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise InvalidInputError("--workers", f"must be >= 1, got {args.workers}")
-    report = run_corpus(args.sources, args.out, scheduler=args.scheduler, workers=args.workers, model=args.model,
-                        method=args.method, fps=args.fps, sequences_per_task=args.sequences_per_task,
-                        progress=not args.no_progress)
+    try:
+        report = run_corpus(args.sources, args.out, scheduler=args.scheduler, workers=args.workers, model=args.model,
+                            method=args.method, fps=args.fps, sequences_per_task=args.sequences_per_task,
+                            progress=not args.no_progress)
+    except KeyboardInterrupt:
+        print(f"armpose corpus: interrupted; the sequences written so far stay in {args.out}, "
+              "run the same command again to resume", file=sys.stderr)
+        return 130
+    except OSError as exc:  # e.g. a scheduler address that does not answer
+        raise InvalidInputError("--scheduler" if args.scheduler else "--out", str(exc)) from exc
     print(f"armpose corpus: {len(report.solved)} solved ({report.frames} frames), {len(report.skipped)} skipped "
           f"(already in {args.out}), {len(report.failed)} failed", file=sys.stderr)
     for sequence_id, message in report.failed:
