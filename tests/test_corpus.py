@@ -113,3 +113,22 @@ def test_discover_rejects_duplicate_ids(tmp_path):
     with pytest.raises(InvalidInputError, match="given twice"):
         discover([tmp_path / "a" / "x.json", tmp_path / "b" / "x.json"])
     assert [s.sequence_id for s in discover([tmp_path])] == ["a/x", "b/x"]
+
+
+def test_scheduler_address_of_a_running_cluster(corpus, serial, tmp_path):
+    """--scheduler tcp://…: the run connects to an existing cluster, whose workers keep the
+    warm-up plugin afterwards; answers equal the single-process ones."""
+    from distributed import Client, LocalCluster
+
+    subset = tmp_path / "in"
+    subset.mkdir()
+    for p in sorted(corpus.glob("*.json"))[:4]:
+        (subset / p.name).write_text(p.read_text())
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+        report = run_corpus([subset], tmp_path / "out", scheduler=cluster.scheduler_address, progress=False)
+        with Client(cluster) as client:
+            plugins = client.run(lambda dask_worker: sorted(dask_worker.plugins))
+    assert len(report.solved) == 4
+    assert all("armpose-warm-up-None" in names for names in plugins.values()), plugins
+    for sequence_id in report.solved:
+        assert pq.read_table(output_file(tmp_path / "out", sequence_id)).equals(serial[sequence_id])
