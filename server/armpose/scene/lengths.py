@@ -1,0 +1,148 @@
+"""Segment lengths over a sequence, with their uncertainty (SPEC §5, beyond paper §4.1).
+
+Two estimators per arm, then their combination (docs/TRACK.md, "Lengths"):
+
+- **Lower bounds** (the logic of :mod:`armpose.lengths`, generalised): every frame bounds
+  the upper arm from below by the distance from the shoulder to the elbow's ray, and the
+  forearm by the distance from the nearer of the two possible elbows to the wrist's ray.
+  The bounds reach the length in the frames where the segment is parallel to the image
+  plane; noise spreads them on both sides. The estimate is a high weighted quantile
+  (:data:`BOUND_QUANTILE`) of the bounds of confident frames (confidence-weighted, so a
+  zero-confidence keypoint never bounds anything), not their maximum, which one outlier
+  would set.
+- **Reference frames** (paper §4.1): in the frames where the whole arm looks longest,
+  the arm is nearly parallel to the image plane, so the elbow and wrist are at the
+  shoulder's depth: the lengths are those of the rays scaled to that depth. The median
+  over the top :data:`REFERENCE_FRACTION` of frames.
+
+The two are combined by inverse variance; each variance is a block bootstrap over the
+frames (blocks of one second, frames being correlated). Lengths given by a hint or a
+profile are used as they are.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from armpose.camera import Camera
+from armpose.lengths import lower_bounds
+from armpose.ray_sphere import intersect
+from armpose.scene.types import ArmLengths
+
+#: Quantiles of the upper-arm and forearm bounds (the forearm's bound is looser: it takes
+#: the nearer elbow root, so its top is reached in fewer frames).
+BOUND_QUANTILE = (0.98, 0.99)
+#: Standard deviations of the bounds' noise removed from those quantiles (tuned on the
+#: synthetic body scenes at σ 0–5 px: upper-arm RMS error ≤ 3.5 mm with the true shoulders).
+BOUND_Z = 1.0
+REFERENCE_FRACTION = 0.05
+MIN_CONFIDENCE = 0.3
+BOOTSTRAP = 64
+
+
+def _weighted_quantile(values: np.ndarray, weights: np.ndarray, q: float) -> float:
+    ok = np.isfinite(values) & (weights > 0)
+    v, w = values[ok], weights[ok]
+    if v.size == 0:
+        return np.nan
+    order = np.argsort(v)
+    cdf = np.cumsum(w[order]) / w.sum()
+    return float(v[order][min(np.searchsorted(cdf, q), v.size - 1)])
+
+
+def forearm_bounds(camera: Camera, shoulder_in_camera_m: np.ndarray, elbow_px: np.ndarray, wrist_px: np.ndarray,
+                   upper_arm_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """(N,) lower bounds of the forearm [m]: the distance from the wrist's ray to the
+    nearer of the elbow's two roots on the sphere (shoulder, ``upper_arm_m``) (the ray's
+    closest point when it misses); and (N,) the half-chord between the two roots [m]
+    (0: the upper arm parallel to the image plane, where the bound is tight)."""
+    d_e, d_w = camera.pixels_to_rays(elbow_px), camera.pixels_to_rays(wrist_px)
+    hits = intersect(tuple(d_e.T), tuple(shoulder_in_camera_m.T), upper_arm_m)
+    best = np.full(len(d_e), np.inf)
+    for lam in (hits.near, hits.far):
+        elbow = lam[:, None] * d_e
+        t = np.einsum("ij,ij->i", elbow, d_w) / np.einsum("ij,ij->i", d_w, d_w)
+        best = np.minimum(best, np.linalg.norm(elbow - t[:, None] * d_w, axis=1))
+    return best, (hits.far - hits.near) * np.linalg.norm(d_e, axis=1) / 2
+
+
+def reference_lengths(camera: Camera, shoulder_in_camera_m: np.ndarray, elbow_px: np.ndarray, wrist_px: np.ndarray,
+                      weight: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(N,) upper-arm and forearm lengths [m] if each frame were a reference frame:
+    elbow and wrist on their rays at the shoulder's depth (paper §4.1, closed form)."""
+    z = shoulder_in_camera_m[:, 2:3]
+    elbow, wrist = camera.pixels_to_rays(elbow_px) * z, camera.pixels_to_rays(wrist_px) * z
+    l1 = np.linalg.norm(elbow - shoulder_in_camera_m, axis=1)
+    l2 = np.linalg.norm(wrist - elbow, axis=1)
+    bad = ~(weight > 0)
+    return np.where(bad, np.nan, l1), np.where(bad, np.nan, l2)
+
+
+def _top_median(score: np.ndarray, values: np.ndarray, fraction: float) -> float:
+    ok = np.flatnonzero(np.isfinite(score) & np.isfinite(values))
+    if ok.size == 0:
+        return np.nan
+    k = max(1, int(round(fraction * ok.size)))
+    top = ok[np.argsort(score[ok])[-k:]]
+    return float(np.median(values[top]))
+
+
+def estimate_arm_lengths(camera: Camera, shoulder_in_camera_m: np.ndarray, elbow_px: np.ndarray,
+                         wrist_px: np.ndarray, confidence: np.ndarray, fps: float, pixel_sigma_px: float = 0.0,
+                         rng: np.random.Generator | None = None) -> ArmLengths:
+    """Lengths of one arm from N frames.
+
+    Args:
+        camera: intrinsics.
+        shoulder_in_camera_m: (N, 3) the shoulder centre [m] (from the scene's depth).
+        elbow_px, wrist_px: (N, 2) [px], NaN where absent.
+        confidence: (N, 3) shoulder, elbow, wrist confidences.
+        fps: frame rate [1/s] (sets the bootstrap blocks).
+        pixel_sigma_px: keypoint noise [px]: the bounds' spread (σ · depth / f for the
+            upper arm, √2 times that for the forearm) that the quantile removes.
+        rng: for the bootstrap (default seeded 0: the same track gives the same answer).
+    """
+    rng = rng or np.random.default_rng(0)
+    n = len(elbow_px)
+    w1 = np.where(np.isfinite(elbow_px).all(1) & np.isfinite(shoulder_in_camera_m).all(1),
+                  np.minimum(confidence[:, 0], confidence[:, 1]), 0.0)
+    w1 = np.where(w1 >= MIN_CONFIDENCE, w1, 0.0)
+    w2 = np.where(np.isfinite(wrist_px).all(1), np.minimum(w1, confidence[:, 2]), 0.0)
+    w2 = np.where(w2 >= MIN_CONFIDENCE, w2, 0.0)
+    if not (w1 > 0).any() or not (w2 > 0).any():
+        return ArmLengths(np.nan, np.nan, np.nan, np.nan, "none: no confident frame")
+    safe = lambda a: np.where(np.isfinite(a), a, 0.0)  # noqa: E731  (zero-weight frames)
+    shoulder, elbow, wrist = safe(shoulder_in_camera_m), safe(elbow_px), safe(wrist_px)
+    shoulder = np.where((shoulder[:, 2] > 0)[:, None], shoulder, np.array([0.0, 0.0, 1.0]))
+    b1 = lower_bounds(camera, shoulder, elbow)
+    r1, r2 = reference_lengths(camera, shoulder, elbow, wrist, w2)
+    score = np.where(w2 > 0, (r1 + r2) / shoulder[:, 2], np.nan)
+
+    sigma_b = pixel_sigma_px * float(np.median(shoulder[w1 > 0, 2])) / (0.5 * (camera.fx + camera.fy))
+
+    def estimate(idx: np.ndarray) -> tuple[float, float, float, float]:
+        l1 = _weighted_quantile(b1[idx], w1[idx], BOUND_QUANTILE[0]) - BOUND_Z * sigma_b
+        b2, _ = forearm_bounds(camera, shoulder[idx], elbow[idx], wrist[idx], l1)
+        l2 = _weighted_quantile(b2, w2[idx], BOUND_QUANTILE[1]) - BOUND_Z * np.sqrt(2) * sigma_b
+        return l1, l2, _top_median(score[idx], r1[idx], REFERENCE_FRACTION), _top_median(score[idx], r2[idx],
+                                                                                        REFERENCE_FRACTION)
+
+    point = np.array(estimate(np.arange(n)))
+    block = max(1, int(round(fps)))
+    starts = np.arange(0, n, block)
+    reps = []
+    for _ in range(BOOTSTRAP):
+        chosen = rng.choice(starts, size=len(starts))
+        idx = np.concatenate([np.arange(s, min(s + block, n)) for s in chosen])
+        reps.append(estimate(idx))
+    std = np.maximum(np.nanstd(np.array(reps), axis=0), 1e-4)
+    out = []
+    for k in range(2):  # inverse-variance mean of the bound and reference estimates
+        a, b, sa, sb = point[k], point[k + 2], std[k], std[k + 2]
+        if not np.isfinite(b):
+            out.append((a, sa))
+            continue
+        wa, wb = 1 / sa**2, 1 / sb**2
+        out.append(((wa * a + wb * b) / (wa + wb), float(np.sqrt(1 / (wa + wb) + (a - b) ** 2 * wa * wb / (wa + wb) ** 2))))
+    return ArmLengths(float(out[0][0]), float(out[1][0]), float(out[0][1]), float(out[1][1]),
+                      "sequence: lower-bound quantile + reference frames (paper §4.1), inverse-variance")

@@ -1,0 +1,240 @@
+"""Torso orientation from both shoulders and hips, per frame, smoothed over time.
+
+The model (docs/TRACK.md, "Torso"):
+
+1. **Up.** The torso line (hip midpoint → shoulder midpoint) lies in the plane through
+   the optical centre and its image, of normal ``n``. The body's up axis ``y`` is the
+   direction in that plane closest to gravity when gravity is known (from the extrinsics
+   or a hint): the sideways lean is observed, the lean towards the camera is taken from
+   gravity. Without gravity, ``y`` is the direction in that plane perpendicular to the
+   viewing ray (no lean towards or away from the camera).
+2. **Lateral.** The lateral axis ``x`` is perpendicular to ``y``:
+   ``x = cos ψ · e1 + sin ψ · e2``, where ``e1`` is perpendicular to ``y`` and to the
+   viewing ray, pointing from the left to the right shoulder as the image shows them (so
+   a person seen from the back gets a body that faces away), and ``e2 = e1 × y``.
+   Foreshortening gives ``cos ψ``: the apparent shoulder and hip widths divided by the
+   apparent torso height (which a turn about ``y`` does not shorten) against the same
+   ratio when facing the camera: given by the subject's profile, else the sequence's
+   95th percentile (the subject faces the camera at some point).
+3. **The sign of ψ** (which shoulder is nearer) is what a single view leaves ambiguous.
+   Two cues vote per frame: the nose sits in front of the shoulder line, so it shifts
+   sideways by ``sin ψ`` times its forward offset; and the nearer side's shoulder-to-hip
+   edge looks longer (perspective). A two-state hidden Markov chain over the sequence
+   (forward–backward) accumulates them; switching sign costs little only where ψ is
+   near 0 (where both signs are the same body). Its posterior enters the uncertainty.
+4. **Smoothing.** The observations (rays of the midpoints and of the shoulder and hip
+   lines) are smoothed over time with confidence weights before the geometry.
+
+Everything works on arrays with any leading dimensions (..., N, ·) so that the
+Monte-Carlo uncertainty runs replicas in one call.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from armpose.scene.smooth import weighted_smooth
+
+#: Forward offset of the nose from the shoulder line over the torso height (≈ 0.10 / 0.50 m).
+NOSE_FORWARD_PER_TORSO = 0.2
+#: How fast a torso may turn about its up axis [rad/s] (sets the sign switching cost).
+MAX_YAW_RATE_RAD_S = 3.0
+#: Quantile of the sequence's width/height ratio taken as "facing the camera".
+FACING_QUANTILE = 0.95
+
+
+@dataclass
+class TorsoObservation:
+    """Per-frame torso rays at z = 1 (camera frame), NaN where absent; shapes (..., N, 3)
+    and weights (..., N)."""
+
+    shoulder_mid: np.ndarray
+    hip_mid: np.ndarray
+    shoulder_line: np.ndarray   # right − left shoulder ray
+    hip_line: np.ndarray        # right − left hip ray (NaN without both hips)
+    right_edge: np.ndarray      # right shoulder − right hip
+    left_edge: np.ndarray
+    nose: np.ndarray
+    w_shoulder: np.ndarray
+    w_hip: np.ndarray
+    w_hips_lr: np.ndarray
+    w_nose: np.ndarray
+
+
+def observe(rays: dict[str, np.ndarray], weights: dict[str, np.ndarray]) -> TorsoObservation:
+    """Torso observations from joint rays (..., N, 3) and confidences (..., N); absent
+    joints may be missing from the dicts or NaN."""
+    shape = next(iter(rays.values())).shape
+    nan = np.full(shape, np.nan)
+    zero = np.zeros(shape[:-1])
+    r = {k: rays.get(k, nan) for k in ("right_shoulder", "left_shoulder", "right_hip", "left_hip", "mid_hip", "nose")}
+    c = {k: np.where(np.isfinite(r[k]).all(axis=-1), weights.get(k, zero), 0.0) for k in r}
+    lr_hips = np.minimum(c["right_hip"], c["left_hip"])
+    hip_mid = np.where((lr_hips > 0)[..., None], (r["right_hip"] + r["left_hip"]) / 2, r["mid_hip"])
+    return TorsoObservation(
+        shoulder_mid=(r["right_shoulder"] + r["left_shoulder"]) / 2, hip_mid=hip_mid,
+        shoulder_line=r["right_shoulder"] - r["left_shoulder"], hip_line=r["right_hip"] - r["left_hip"],
+        right_edge=r["right_shoulder"] - r["right_hip"], left_edge=r["left_shoulder"] - r["left_hip"],
+        nose=r["nose"], w_shoulder=np.minimum(c["right_shoulder"], c["left_shoulder"]),
+        w_hip=np.where(lr_hips > 0, lr_hips, c["mid_hip"]), w_hips_lr=lr_hips, w_nose=c["nose"])
+
+
+@dataclass
+class TorsoFit:
+    """Torso axes per frame (shapes (..., N, ·)).
+
+    Attributes:
+        R_camera_body: (..., N, 3, 3).
+        cos_yaw: (..., N) foreshortening cos ψ.
+        sign: (..., N) ±1, the chosen sign of ψ.
+        p_sign_wrong: (..., N) posterior probability that the other sign is right.
+        torso_angle: (..., N) apparent torso height corrected for lean [rad]
+            (≈ torso height / depth).
+        ratio_ref: (2,) facing-camera shoulder and hip width over torso height.
+        view: (..., N, 3) unit viewing ray of the torso centre.
+        shoulder_rays: (..., N, 2, 3) smoothed right and left shoulder rays (z = 1).
+        mid_rays: (..., N, 2, 3) smoothed shoulder-midpoint and hip-midpoint rays (z = 1).
+    """
+
+    R_camera_body: np.ndarray
+    cos_yaw: np.ndarray
+    sign: np.ndarray
+    p_sign_wrong: np.ndarray
+    torso_angle: np.ndarray
+    ratio_ref: np.ndarray
+    view: np.ndarray
+    shoulder_rays: np.ndarray
+    mid_rays: np.ndarray
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.einsum("...i,...i->...", a, b)
+
+
+def fit_torso(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarray | None = None,
+              ratio_ref: np.ndarray | None = None, pixel_sigma_rad: float = 0.0, dt_s: float = 1 / 30,
+              fixed_sign: np.ndarray | None = None) -> TorsoFit:
+    """The torso axes of every frame (model in the module docstring).
+
+    Args:
+        obs: observations (:func:`observe`).
+        sigma_frames: temporal smoothing (Gaussian σ) [frames].
+        up_in_camera: (3,) gravity up in the camera, or None.
+        ratio_ref: (2,) facing-camera (shoulder, hip) width / torso height; None: from
+            the sequence (:data:`FACING_QUANTILE`).
+        pixel_sigma_rad: keypoint noise as an angle (σ_px / f) for the sign cues.
+        dt_s: frame interval [s].
+        fixed_sign: (..., N) ±1 to use instead of the sign chain (Monte-Carlo replicas).
+    """
+    sm = lambda v, w: weighted_smooth(v, w, sigma_frames)  # noqa: E731
+    s, h = sm(obs.shoulder_mid, obs.w_shoulder), sm(obs.hip_mid, obs.w_hip)
+    a_s, a_h = sm(obs.shoulder_line, obs.w_shoulder), sm(obs.hip_line, obs.w_hips_lr)
+    has_hip = np.isfinite(h).all(axis=-1)
+    s_hat, h_hat = _unit(s), _unit(np.where(has_hip[..., None], h, s + np.array([0.0, 0.3, 0.0])))
+    view = _unit(s_hat + h_hat)
+    normal = _unit(np.cross(s_hat, h_hat))
+    torso_dir = h_hat - s_hat  # hip -> shoulder is −this; sign fixed below
+    if up_in_camera is not None:
+        g = _unit(np.asarray(up_in_camera, dtype=float))
+        y = _unit(g - _dot(g, normal)[..., None] * normal)
+        y = np.where(has_hip[..., None], y, g)
+    else:
+        y = _unit(np.cross(normal, view))
+        y = np.where(has_hip[..., None], y, np.array([0.0, -1.0, 0.0]))
+    y = np.where((_dot(y, -torso_dir) < 0)[..., None], -y, y)
+    v = _unit(view - _dot(view, y)[..., None] * y)
+    e1 = _unit(np.cross(y, v))
+    lateral = np.where(np.isfinite(a_s).all(axis=-1, keepdims=True), a_s, a_h)
+    e1 = np.where((_dot(e1, lateral) < 0)[..., None], -e1, e1)
+    e2 = np.cross(e1, y)
+    # Apparent sizes as angles; the torso's is corrected for a lean towards the camera.
+    lean = np.linalg.norm(y - _dot(y, view)[..., None] * view, axis=-1)
+    torso_angle = np.linalg.norm(np.cross(s_hat, h_hat), axis=-1) / np.maximum(lean, 0.2)
+    # Widths as angles between the unit rays of the two sides (z = 1 rays rebuilt from
+    # the smoothed midpoint and line), along e1.
+    width_s = np.abs(_dot(_unit(s + a_s / 2) - _unit(s - a_s / 2), e1))
+    width_h = np.abs(_dot(_unit(h + a_h / 2) - _unit(h - a_h / 2), e1))
+    ratios = np.stack([width_s / torso_angle, width_h / torso_angle], axis=-1)  # (..., N, 2)
+    if ratio_ref is None:
+        ratio_ref = np.array([_quantile(ratios[..., k], obs.w_shoulder if k == 0 else obs.w_hips_lr)
+                              for k in range(2)])
+    ratio_ref = np.asarray(ratio_ref, dtype=float)
+    cos_parts = ratios / ratio_ref
+    weight = np.stack([np.isfinite(cos_parts[..., 0]) * 2.0, np.isfinite(cos_parts[..., 1]) * 1.0], axis=-1)
+    cos_yaw = np.clip(np.nansum(np.nan_to_num(cos_parts) * weight, axis=-1) / np.maximum(weight.sum(-1), 1e-9), 0, 1)
+    sin_abs = np.sqrt(1.0 - cos_yaw**2)
+    if fixed_sign is None:
+        llr = _sign_evidence(obs, s, y, e1, e2, view, torso_angle, ratio_ref[0], sin_abs, pixel_sigma_rad)
+        p_plus = _two_state_posterior(llr, sin_abs, MAX_YAW_RATE_RAD_S * dt_s)
+        sign = np.where(p_plus >= 0.5, 1.0, -1.0)
+        p_wrong = np.minimum(p_plus, 1.0 - p_plus)
+    else:
+        sign, p_wrong = np.asarray(fixed_sign, dtype=float), np.zeros(cos_yaw.shape)
+    x = cos_yaw[..., None] * e1 + (sign * sin_abs)[..., None] * e2
+    z = np.cross(x, y)
+    rot = np.stack([x, y, z], axis=-1)
+    return TorsoFit(rot, cos_yaw, sign, p_wrong, torso_angle, ratio_ref, view,
+                    np.stack([s + a_s / 2, s - a_s / 2], axis=-2), np.stack([s, h], axis=-2))
+
+
+def _quantile(values: np.ndarray, weights: np.ndarray) -> float:
+    """:data:`FACING_QUANTILE` of the finite, weighted values (pooled over leading dims)."""
+    v, w = np.ravel(values), np.ravel(np.broadcast_to(weights, np.shape(values)))
+    ok = np.isfinite(v) & (w > 0)
+    return float(np.quantile(v[ok], FACING_QUANTILE)) if ok.sum() >= 1 else np.nan
+
+
+def _sign_evidence(obs: TorsoObservation, s, y, e1, e2, view, torso_angle, ratio_s, sin_abs, sigma_rad) -> np.ndarray:
+    """Per-frame log-likelihood ratio of ψ > 0 against ψ < 0 (Gaussian cues, see module)."""
+    llr = np.zeros(sin_abs.shape)
+    # Nose: lateral offset over the torso height ≈ NOSE_FORWARD_PER_TORSO · sin ψ; the head
+    # turns on its own, hence the floor of 0.1 on its spread.
+    nose = _unit(obs.nose) - _unit(s)
+    cue = _dot(nose, e1) / torso_angle
+    sd = np.hypot(0.1, np.sqrt(2) * sigma_rad / torso_angle)
+    k = NOSE_FORWARD_PER_TORSO * sin_abs
+    llr += np.where(obs.w_nose > 0, np.nan_to_num(2 * k * cue / sd**2), 0.0)
+    # Perspective: log(right edge / left edge) ≈ −(Z_R − Z_L) / Z, Z_R − Z_L = W sin ψ (e2 · view).
+    ratio = np.log(np.linalg.norm(obs.right_edge, axis=-1) / np.linalg.norm(obs.left_edge, axis=-1))
+    width = ratio_s * torso_angle
+    cue = -ratio * np.sign(_dot(e2, view)) / width
+    sd = np.hypot(0.02, 2 * sigma_rad / torso_angle) / width  # 2 % for a torso that is not a rigid plane
+    llr += np.where(obs.w_hips_lr > 0, np.nan_to_num(2 * sin_abs * cue / sd**2), 0.0)
+    return llr
+
+
+def _two_state_posterior(llr: np.ndarray, sin_abs: np.ndarray, max_step_rad: float) -> np.ndarray:
+    """P(ψ > 0) per frame (..., N) of a two-state chain: unary ``llr`` (log odds), and a
+    switch between frames costing ``(2 |ψ| / max_step)² / 2`` nats (the two branches are
+    2 |ψ| apart)."""
+    flat_llr = llr.reshape(-1, llr.shape[-1])
+    flat_sin = sin_abs.reshape(-1, sin_abs.shape[-1])
+    out = np.empty_like(flat_llr)
+    for row, (u, s) in enumerate(zip(flat_llr, flat_sin)):
+        n = u.size
+        psi = np.arcsin(np.clip(s, 0, 1))
+        switch = -0.5 * (2 * psi / max_step_rad) ** 2        # log P(switch) at frame t (up to a constant)
+        stay = np.log1p(-np.minimum(np.exp(switch), 0.5))
+        switch = np.minimum(switch, np.log(0.5))
+        unary = np.stack([u / 2, -u / 2], axis=-1)            # log-likelihood of (+, −)
+        fwd = np.empty((n, 2))
+        fwd[0] = unary[0] - np.logaddexp(*unary[0])
+        for t in range(1, n):
+            prev = fwd[t - 1]
+            fwd[t] = unary[t] + np.logaddexp(prev + stay[t], prev[::-1] + switch[t])
+            fwd[t] -= np.logaddexp(*fwd[t])
+        bwd = np.zeros((n, 2))
+        for t in range(n - 2, -1, -1):
+            nxt = bwd[t + 1] + unary[t + 1]
+            bwd[t] = np.logaddexp(nxt + stay[t + 1], nxt[::-1] + switch[t + 1])
+            bwd[t] -= np.logaddexp(*bwd[t])
+        post = fwd + bwd
+        out[row] = 1.0 / (1.0 + np.exp(post[:, 1] - post[:, 0]))
+    return out.reshape(llr.shape)
