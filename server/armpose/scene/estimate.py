@@ -64,7 +64,7 @@ def _torso_pass(geometry: CameraGeometry, pixels: np.ndarray, track: BodyTrack, 
     rays = {j: cam.pixels_to_rays(pixels[..., track.joints.index(j), :]) for j in TORSO_JOINTS if track.has(j)}
     weights = {j: track.score(j) for j in rays}
     obs = observe(rays, weights)
-    return fit_torso(obs, sigma_frames, up, ratio_ref, sigma_px / cam.fx, 1.0 / fps, fixed_sign)
+    return fit_torso(obs, sigma_frames, up, ratio_ref, sigma_px / cam.fx_px, 1.0 / fps, fixed_sign)
 
 
 def _rotation_angle_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -118,7 +118,7 @@ def estimate_arm_lengths(camera: Camera, shoulder_in_camera_m: np.ndarray, elbow
     r1, r2 = reference_lengths(camera, shoulder, elbow, wrist, w2)
     score = np.where(w2 > 0, (r1 + r2) / shoulder[:, 2], np.nan)
 
-    sigma_b = pixel_sigma_px * float(np.median(shoulder[w1 > 0, 2])) / (0.5 * (camera.fx + camera.fy))
+    sigma_b = pixel_sigma_px * float(np.median(shoulder[w1 > 0, 2])) / (0.5 * (camera.fx_px + camera.fy_px))
 
     def estimate(idx: np.ndarray) -> tuple[float, float, float, float]:
         l1 = _weighted_quantile(b1[idx], w1[idx], BOUND_QUANTILE[0]) - BOUND_Z * sigma_b

@@ -88,7 +88,7 @@ class BodyTruth:
 
 def default_camera() -> Camera:
     """1920×1080, f = 1400 px, principal point at the centre."""
-    return Camera(fx=1400.0, fy=1400.0, cx=960.0, cy=540.0, width=1920, height=1080)
+    return Camera(fx_px=1400.0, fy_px=1400.0, cx_px=960.0, cy_px=540.0, width_px=1920, height_px=1080)
 
 
 def body_rotations(n: int, fps: float, yaw_amplitude_deg: float, lean_deg: float,
@@ -157,7 +157,7 @@ def synthetic_body_track(rng: np.random.Generator, spec: ArmModelSpec, n_frames:
                 px[i, [a, b]] = px[i, [b, a]]
     track = BodyTrack(joints=BODY_JOINTS, points_px=px, confidence=np.ones(px.shape[:2]),
                       frame_index=np.arange(n_frames), timestamps_s=np.arange(n_frames) / fps,
-                      image_size_px=(cam.width, cam.height), skeleton="synthetic", source="synthetic")
+                      image_size_px=(cam.width_px, cam.height_px), skeleton="synthetic", source="synthetic")
     truth = BodyTruth(camera=cam, R_camera_body=rot,
                       shoulder_in_camera_m={s: points[f"{s}_shoulder"] for s in ("right", "left")},
                       points_in_camera_m=points, q_rad=q, template=tpl, swapped=swapped,

@@ -43,6 +43,8 @@ NOSE_FORWARD_PER_TORSO = 0.2
 MAX_YAW_RATE_RAD_S = 3.0
 #: Quantile of the sequence's width/height ratio taken as "facing the camera".
 FACING_QUANTILE = 0.95
+#: Smoothing (Gaussian σ) [frames] of the ratios that give the facing ratio.
+RATIO_SMOOTHING_FRAMES = 2.0
 
 
 @dataclass
@@ -133,6 +135,36 @@ def fit_torso(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarr
         dt_s: frame interval [s].
         fixed_sign: (..., N) ±1 to use instead of the sign chain (Monte-Carlo replicas).
     """
+    g = _axes(obs, sigma_frames, up_in_camera)
+    s, y, e1, e2, view, torso_angle, ratios = (g[k] for k in ("s", "y", "e1", "e2", "view", "torso_angle", "ratios"))
+    if ratio_ref is None:
+        # The facing ratio from lightly smoothed frames: heavy smoothing flattens the
+        # peak of the ratio (a turn passes through "facing" quickly), and arccos is steep
+        # there: 1 % on the ratio is 8° at a 30° turn.
+        light = g if sigma_frames <= RATIO_SMOOTHING_FRAMES else _axes(obs, RATIO_SMOOTHING_FRAMES, up_in_camera)
+        ratio_ref = np.array([_quantile(light["ratios"][..., k], obs.w_shoulder if k == 0 else obs.w_hips_lr)
+                              for k in range(2)])
+    ratio_ref = np.asarray(ratio_ref, dtype=float)
+    cos_parts = ratios / ratio_ref
+    weight = np.stack([np.isfinite(cos_parts[..., 0]) * 2.0, np.isfinite(cos_parts[..., 1]) * 1.0], axis=-1)
+    cos_yaw = np.clip(np.nansum(np.nan_to_num(cos_parts) * weight, axis=-1) / np.maximum(weight.sum(-1), 1e-9), 0, 1)
+    sin_abs = np.sqrt(1.0 - cos_yaw**2)
+    if fixed_sign is None:
+        llr = _sign_evidence(obs, s, y, e1, e2, view, torso_angle, ratio_ref[0], sin_abs, pixel_sigma_rad)
+        p_plus = _two_state_posterior(llr, sin_abs, MAX_YAW_RATE_RAD_S * dt_s)
+        sign = np.where(p_plus >= 0.5, 1.0, -1.0)
+        p_wrong = np.minimum(p_plus, 1.0 - p_plus)
+    else:
+        sign, p_wrong = np.asarray(fixed_sign, dtype=float), np.zeros(cos_yaw.shape)
+    x = cos_yaw[..., None] * e1 + (sign * sin_abs)[..., None] * e2
+    z = np.cross(x, y)
+    rot = np.stack([x, y, z], axis=-1)
+    return TorsoFit(rot, cos_yaw, sign, p_wrong, torso_angle, ratio_ref, view, g["shoulder_rays"], g["mid_rays"])
+
+
+def _axes(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarray | None) -> dict[str, np.ndarray]:
+    """Smoothed observations → up axis, frontal basis (e1, e2), apparent torso angle and
+    width / height ratios (steps 1–2 of the module docstring, before ψ)."""
     sm = lambda v, w: weighted_smooth(v, w, sigma_frames)  # noqa: E731
     s, h = sm(obs.shoulder_mid, obs.w_shoulder), sm(obs.hip_mid, obs.w_hip)
     a_s, a_h = sm(obs.shoulder_line, obs.w_shoulder), sm(obs.hip_line, obs.w_hips_lr)
@@ -161,27 +193,9 @@ def fit_torso(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarr
     # the smoothed midpoint and line), along e1.
     width_s = np.abs(_dot(_unit(s + a_s / 2) - _unit(s - a_s / 2), e1))
     width_h = np.abs(_dot(_unit(h + a_h / 2) - _unit(h - a_h / 2), e1))
-    ratios = np.stack([width_s / torso_angle, width_h / torso_angle], axis=-1)  # (..., N, 2)
-    if ratio_ref is None:
-        ratio_ref = np.array([_quantile(ratios[..., k], obs.w_shoulder if k == 0 else obs.w_hips_lr)
-                              for k in range(2)])
-    ratio_ref = np.asarray(ratio_ref, dtype=float)
-    cos_parts = ratios / ratio_ref
-    weight = np.stack([np.isfinite(cos_parts[..., 0]) * 2.0, np.isfinite(cos_parts[..., 1]) * 1.0], axis=-1)
-    cos_yaw = np.clip(np.nansum(np.nan_to_num(cos_parts) * weight, axis=-1) / np.maximum(weight.sum(-1), 1e-9), 0, 1)
-    sin_abs = np.sqrt(1.0 - cos_yaw**2)
-    if fixed_sign is None:
-        llr = _sign_evidence(obs, s, y, e1, e2, view, torso_angle, ratio_ref[0], sin_abs, pixel_sigma_rad)
-        p_plus = _two_state_posterior(llr, sin_abs, MAX_YAW_RATE_RAD_S * dt_s)
-        sign = np.where(p_plus >= 0.5, 1.0, -1.0)
-        p_wrong = np.minimum(p_plus, 1.0 - p_plus)
-    else:
-        sign, p_wrong = np.asarray(fixed_sign, dtype=float), np.zeros(cos_yaw.shape)
-    x = cos_yaw[..., None] * e1 + (sign * sin_abs)[..., None] * e2
-    z = np.cross(x, y)
-    rot = np.stack([x, y, z], axis=-1)
-    return TorsoFit(rot, cos_yaw, sign, p_wrong, torso_angle, ratio_ref, view,
-                    np.stack([s + a_s / 2, s - a_s / 2], axis=-2), np.stack([s, h], axis=-2))
+    return {"s": s, "y": y, "e1": e1, "e2": e2, "view": view, "torso_angle": torso_angle,
+            "ratios": np.stack([width_s / torso_angle, width_h / torso_angle], axis=-1),
+            "shoulder_rays": np.stack([s + a_s / 2, s - a_s / 2], axis=-2), "mid_rays": np.stack([s, h], axis=-2)}
 
 
 def _quantile(values: np.ndarray, weights: np.ndarray) -> float:
