@@ -10,7 +10,7 @@ import sys
 from armpose.errors import ArmPoseError
 
 # Module names under armpose.cli, in the order they appear in --help.
-COMMANDS = ["solve", "keypoints", "calibrate", "model", "eval", "serve", "client", "demo", "check_motion"]
+COMMANDS = ["solve", "keypoints", "calibrate", "track", "model", "eval", "serve", "client", "demo", "check_motion"]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -127,9 +127,11 @@ def estimate_scene(track: BodyTrack, calibrated_camera, hints: SceneHints | None
     depth_std = np.nanstd(rep_shoulders[..., 2], axis=0)                          # (N, 2)
 
     dims = metric_dimensions(hints.metric_points_m) if hints.metric_points_m is not None else {}
+    torso_m = _median_torso_m(shoulders, fit)
     lengths = {}
     for k, side in enumerate(SIDES):
-        lengths[side] = _arm_lengths(side, fixed, geometry, shoulders[:, k], hints, profile, dims, fps, sigma_px, rng)
+        lengths[side] = _arm_lengths(side, fixed, geometry, shoulders[:, k], hints, profile, dims, fps, sigma_px, rng,
+                                     torso_m if choice.kind != "reference" else None)
     x = fit.R_camera_body[:, :, 0]
     yaw = np.degrees(np.arcsin(np.clip(-np.einsum("ni,ni->n", x, fit.view), -1, 1)))
     used = {"swaps": f"{int(swapped.any(axis=1).sum())} frame(s) corrected (two-state Viterbi per pair)",
@@ -137,7 +139,6 @@ def estimate_scene(track: BodyTrack, calibrated_camera, hints: SceneHints | None
             "up": up_text, "facing_ratio": ratio_text, "depth": choice.text,
             "yaw_sign": "nose + perspective cues, two-state chain",
             "lengths": "; ".join(f"{s}: {lengths[s].method}" for s in SIDES)}
-    torso_m = _median_torso_m(shoulders, fit)
     width_m = float(np.nanmedian(np.linalg.norm(shoulders[:, 0] - shoulders[:, 1], axis=1)))
     out_profile = SubjectProfile(
         arms=lengths, height_m=hints.height_m, shoulder_width_m=width_m, torso_height_m=torso_m,
@@ -158,7 +159,7 @@ def _median_torso_m(shoulders: np.ndarray, fit: TorsoFit) -> float:
 
 def _arm_lengths(side: str, track: BodyTrack, geometry: CameraGeometry, shoulder: np.ndarray, hints: SceneHints,
                  profile: SubjectProfile | None, dims: dict, fps: float, sigma_px: float,
-                 rng: np.random.Generator) -> ArmLengths:
+                 rng: np.random.Generator, torso_m: float | None) -> ArmLengths:
     """One arm's lengths: hint > profile > metric 3D hint > the sequence (module doc)."""
     given = [(hints.upper_arm_m or {}).get(side), (hints.forearm_m or {}).get(side)]
     if all(v is not None for v in given):
@@ -172,7 +173,7 @@ def _arm_lengths(side: str, track: BodyTrack, geometry: CameraGeometry, shoulder
         raise InvalidInputError("track.joints", f"{track.source}: the {side} arm needs {list(joints)} or given lengths")
     conf = np.stack([track.score(j) for j in joints], axis=1)
     est = estimate_arm_lengths(geometry.camera, shoulder, track.point(joints[1]), track.point(joints[2]), conf, fps,
-                               sigma_px, rng)
+                               sigma_px, rng, torso_m)
     if given[0] is not None or given[1] is not None:  # one of the two given: keep it
         est = ArmLengths(given[0] or est.upper_arm_m, given[1] or est.forearm_m,
                          0.0 if given[0] else est.upper_arm_std_m, 0.0 if given[1] else est.forearm_std_m,

@@ -18,6 +18,12 @@ Two estimators per arm, then their combination (docs/TRACK.md, "Lengths"):
 The two are combined by inverse variance; each variance is a block bootstrap over the
 frames (blocks of one second, frames being correlated). Lengths given by a hint or a
 profile are used as they are.
+
+A short clip may never show a segment parallel to the image: its bounds then stay far
+below the length. When the estimate is below an anthropometric prior (from the torso
+height: :data:`PRIOR_PER_TORSO`, ±:data:`PRIOR_SD`) by more than two prior standard
+deviations, the bound is kept as what it is, a lower bound, and the estimate becomes the
+prior's mean given it (a normal truncated at the bound), with the prior's spread.
 """
 
 from __future__ import annotations
@@ -38,6 +44,11 @@ BOUND_Z = 1.0
 REFERENCE_FRACTION = 0.05
 MIN_CONFIDENCE = 0.3
 BOOTSTRAP = 64
+#: Upper arm and forearm per torso height (shoulder to hip midpoints): Winter (2009)
+#: fig. 4.1, 0.186 H and 0.146 H over a torso of 0.28 H (armpose.scene.depth).
+PRIOR_PER_TORSO = (0.66, 0.52)
+#: Relative spread of that prior among adults.
+PRIOR_SD = 0.10
 
 
 def _weighted_quantile(values: np.ndarray, weights: np.ndarray, q: float) -> float:
@@ -89,7 +100,7 @@ def _top_median(score: np.ndarray, values: np.ndarray, fraction: float) -> float
 
 def estimate_arm_lengths(camera: Camera, shoulder_in_camera_m: np.ndarray, elbow_px: np.ndarray,
                          wrist_px: np.ndarray, confidence: np.ndarray, fps: float, pixel_sigma_px: float = 0.0,
-                         rng: np.random.Generator | None = None) -> ArmLengths:
+                         rng: np.random.Generator | None = None, torso_m: float | None = None) -> ArmLengths:
     """Lengths of one arm from N frames.
 
     Args:
@@ -101,6 +112,8 @@ def estimate_arm_lengths(camera: Camera, shoulder_in_camera_m: np.ndarray, elbow
         pixel_sigma_px: keypoint noise [px]: the bounds' spread (σ · depth / f for the
             upper arm, √2 times that for the forearm) that the quantile removes.
         rng: for the bootstrap (default seeded 0: the same track gives the same answer).
+        torso_m: the torso height [m] for the anthropometric floor (module docstring);
+            None: no floor.
     """
     rng = rng or np.random.default_rng(0)
     n = len(elbow_px)
@@ -136,13 +149,33 @@ def estimate_arm_lengths(camera: Camera, shoulder_in_camera_m: np.ndarray, elbow
         idx = np.concatenate([np.arange(s, min(s + block, n)) for s in chosen])
         reps.append(estimate(idx))
     std = np.maximum(np.nanstd(np.array(reps), axis=0), 1e-4)
-    out = []
+    out, notes = [], []
     for k in range(2):  # inverse-variance mean of the bound and reference estimates
         a, b, sa, sb = point[k], point[k + 2], std[k], std[k + 2]
         if not np.isfinite(b):
-            out.append((a, sa))
-            continue
-        wa, wb = 1 / sa**2, 1 / sb**2
-        out.append(((wa * a + wb * b) / (wa + wb), float(np.sqrt(1 / (wa + wb) + (a - b) ** 2 * wa * wb / (wa + wb) ** 2))))
+            value, sd = a, sa
+        else:
+            wa, wb = 1 / sa**2, 1 / sb**2
+            value = (wa * a + wb * b) / (wa + wb)
+            sd = float(np.sqrt(1 / (wa + wb) + (a - b) ** 2 * wa * wb / (wa + wb) ** 2))
+        if torso_m is not None and np.isfinite(torso_m):
+            mu = PRIOR_PER_TORSO[k] * torso_m
+            sp = PRIOR_SD * mu
+            if value < mu - 2 * sp:  # never tight in this clip: the prior given the bound
+                notes.append(f"{('upper arm', 'forearm')[k]} bound {value:.3f} m < prior {mu:.3f} ± {sp:.3f} m: "
+                             "prior truncated at the bound")
+                value, sd = _truncated_normal(mu, sp, value)
+        out.append((value, sd))
+    method = "sequence: lower-bound quantile + reference frames (paper §4.1), inverse-variance"
     return ArmLengths(float(out[0][0]), float(out[1][0]), float(out[0][1]), float(out[1][1]),
-                      "sequence: lower-bound quantile + reference frames (paper §4.1), inverse-variance")
+                      method + ("; " + "; ".join(notes) if notes else ""))
+
+
+def _truncated_normal(mu: float, sd: float, lower: float) -> tuple[float, float]:
+    """Mean and standard deviation of N(mu, sd²) given ``x ≥ lower``."""
+    from math import erf, exp, pi, sqrt
+
+    a = (lower - mu) / sd
+    phi, tail = exp(-0.5 * a * a) / sqrt(2 * pi), 0.5 * (1 - erf(a / sqrt(2)))
+    lam = phi / max(tail, 1e-300)
+    return mu + sd * lam, sd * sqrt(max(1 + a * lam - lam * lam, 0.0))

@@ -109,15 +109,15 @@ def arm_input(scene: SceneEstimate, side: str, camera) -> BatchInput:
     track = scene.track
     elbow, wrist = track.point(f"{side}_elbow"), track.point(f"{side}_wrist")
     ce, cw = track.score(f"{side}_elbow"), track.score(f"{side}_wrist")
-    ok = np.isfinite(elbow).all(1) & np.isfinite(wrist).all(1)
+    ok_e, ok_w = np.isfinite(elbow).all(1), np.isfinite(wrist).all(1)
     lengths = scene.lengths[side]
     if not (np.isfinite(lengths.upper_arm_m) and np.isfinite(lengths.forearm_m)):
         raise InvalidInputError(f"lengths.{side}", f"{track.source}: no length estimate ({lengths.method}); "
                                 "give a profile or lengths")
-    return BatchInput.build(camera, np.where(ok[:, None], elbow, 0.0), np.where(ok[:, None], wrist, 0.0),
+    return BatchInput.build(camera, np.where(ok_e[:, None], elbow, 0.0), np.where(ok_w[:, None], wrist, 0.0),
                             scene.shoulder_in_camera_m[side], lengths.upper_arm_m, lengths.forearm_m,
-                            R_camera_body=scene.R_camera_body, elbow_confidence=np.where(ok, np.clip(ce, 0, 1), 0.0),
-                            wrist_confidence=np.where(ok, np.clip(cw, 0, 1), 0.0), side=side)
+                            R_camera_body=scene.R_camera_body, elbow_confidence=np.where(ok_e, np.clip(ce, 0, 1), 0.0),
+                            wrist_confidence=np.where(ok_w, np.clip(cw, 0, 1), 0.0), side=side)
 
 
 def _timestamps(track: BodyTrack, fps: float) -> np.ndarray:
