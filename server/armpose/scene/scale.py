@@ -120,13 +120,16 @@ def place_shoulders(choice: ScaleChoice, fit: TorsoFit, hints: SceneHints, geome
         return depth.shoulders_from_midpoint(fit.shoulder_rays, fit.mid_rays, z_mid, x, ratio * choice.torso_m)
     torso = choice.torso_m
     if choice.kind == "reference":
-        angle = fit.torso_angle
+        # The midpoint depth is linear in the torso height: Z = H · k. H is the one that
+        # puts the midpoint at depth_m in the reference frame (or the median frame).
+        per_metre = depth.from_torso_height(fit.mid_rays, y, 1.0)
         if hints.reference_frame is not None:
-            if not 0 <= hints.reference_frame < angle.shape[-1]:
-                raise InvalidInputError("hints.reference_frame", f"must be in [0, {angle.shape[-1]}), got {hints.reference_frame}")
-            ref = angle[..., hints.reference_frame]
+            if not 0 <= hints.reference_frame < per_metre.shape[-1]:
+                raise InvalidInputError("hints.reference_frame",
+                                        f"must be in [0, {per_metre.shape[-1]}), got {hints.reference_frame}")
+            ref = per_metre[..., hints.reference_frame]
         else:
-            ref = np.nanmedian(angle, axis=-1)
-        torso = np.asarray(hints.depth_m * ref)[..., None]
+            ref = np.nanmedian(per_metre, axis=-1)
+        torso = np.asarray(hints.depth_m / ref)[..., None]
     z_mid = depth.from_torso_height(fit.mid_rays, y, torso)
     return depth.shoulders_from_midpoint(fit.shoulder_rays, fit.mid_rays, z_mid, x, ratio * np.asarray(torso))
