@@ -52,6 +52,13 @@ class SceneNotAvailable(RuntimeError):
     """A scene provider that this branch cannot run yet."""
 
 
+class SceneSkipped(RuntimeError):
+    """The scene of this observation cannot be estimated (e.g. one shoulder only)."""
+
+
+SKIPPED: dict[str, str] = {}
+
+
 def given_scene(obs: Observation, side: str) -> BatchInput:
     """The solver's input with the scene the observation model gives (with its errors)."""
     return obs.batch_input(side)
@@ -61,17 +68,100 @@ def estimated_scene(obs: Observation, side: str) -> BatchInput:
     """The solver's input with the scene estimated from the 2D keypoints alone
     (``armpose.scene.estimate_scene``, the scene2d work)."""
     try:
-        from armpose.scene import estimate_scene
+        from armpose.scene import estimate_scene  # noqa: F401
     except ImportError:
         raise SceneNotAvailable("--scene estimated is not available: armpose.scene.estimate_scene "
                                 "is not on this branch yet") from None
-    return _from_estimate(obs, side, estimate_scene(obs.track, obs.calibrated_camera))
+    return _from_estimate(obs, side, _scene_of(obs))
+
+
+# What the estimated scene knows besides the keypoints: the calibration (intrinsics and
+# extrinsics, so gravity: the lab's vertical axis) and the subject's shoulder width as a
+# tape measure gives it (the true width + N(0, SHOULDER_WIDTH_ERROR_M), seeded). The lengths,
+# the shoulders per frame and the torso rotation are estimated from the 2D track.
+SHOULDER_WIDTH_ERROR_M = 0.01
+_ESTIMATES: dict[int, object] = {}
+#: (trial, viewpoint, σ) -> list of per-arm scene errors, filled by --scene estimated.
+SCENE_ERRORS: dict[tuple, list[dict]] = defaultdict(list)
+
+
+def _scene_of(obs: Observation):
+    """The estimate of ``obs`` (computed once for both arms)."""
+    from armpose.scene import SceneHints, estimate_scene
+
+    key = id(obs)
+    if key not in _ESTIMATES:
+        _ESTIMATES.clear()  # one observation at a time
+        rng = np.random.default_rng(obs.seed)
+        arms = list(obs.arms.values())
+        both = [a.shoulder_in_camera_m for a in obs.arms.values()]
+        hints = SceneHints(up_in_world=_lab_up(obs), fps=1.0 / float(np.median(np.diff(obs.timestamps_s))))
+        if len(both) == 2:
+            width = float(np.nanmedian(np.linalg.norm(both[0] - both[1], axis=1)))
+            hints.shoulder_width_m = width + SHOULDER_WIDTH_ERROR_M * rng.standard_normal()
+        else:  # one arm in the trial: its given lengths stand for the tape measure
+            hints.upper_arm_m = {s: a.given_upper_arm_m for s, a in obs.arms.items()}
+            hints.forearm_m = {s: a.given_forearm_m for s, a in obs.arms.items()}
+            hints.height_m = float(np.clip(arms[0].upper_arm_m / 0.186, 1.4, 2.1))
+        try:
+            _ESTIMATES[key] = estimate_scene(obs.track, obs.calibrated_camera, hints)
+        except InvalidInputError as exc:
+            raise SceneSkipped(str(exc)) from exc
+    return _ESTIMATES[key]
+
+
+def _lab_up(obs: Observation) -> np.ndarray:
+    """The lab's vertical axis: the world axis nearest to the subject's mean up axis (a
+    property of the lab, as a calibration board's orientation gives it)."""
+    up_in_world = np.nanmean(obs.R_camera_world.T @ obs.R_camera_body[:, :, 1].T, axis=1)
+    axis = int(np.argmax(np.abs(up_in_world)))
+    out = np.zeros(3)
+    out[axis] = np.sign(up_in_world[axis])
+    return out
 
 
 def _from_estimate(obs: Observation, side: str, estimate) -> BatchInput:
-    """Hook for scene2d: turn a ``SceneEstimate`` into
-    ``obs.batch_input(side, shoulder_in_camera_m=(N, 3), lengths_m=(l1, l2), R_camera_body=(N, 3, 3))``."""
-    raise SceneNotAvailable("--scene estimated is not available: SceneEstimate -> solver input is not mapped yet")
+    """Turn a ``SceneEstimate`` into the solver's input (``armpose.track.arm_input``: the
+    swap-corrected keypoints, the estimated shoulders, lengths and torso rotation) and
+    record the scene's errors against the truth."""
+    from armpose.track import arm_input
+
+    arm = obs.arms[side]
+    ok = arm.available & np.isfinite(obs.R_camera_body).all(axis=(1, 2))
+    cos = (np.einsum("nij,nij->n", estimate.R_camera_body[ok], obs.R_camera_body[ok]) - 1) / 2
+    lengths = estimate.lengths[side]
+    SCENE_ERRORS[(obs.trial, obs.setup.viewpoint, obs.model.pixel_sigma_px)].append({
+        "torso_deg": np.degrees(np.arccos(np.clip(cos, -1, 1))),
+        "shoulder_mm": 1000 * np.linalg.norm(estimate.shoulder_in_camera_m[side][ok] - arm.shoulder_in_camera_m[ok], axis=1),
+        "upper_arm_mm": 1000 * (lengths.upper_arm_m - arm.upper_arm_m),
+        "forearm_mm": 1000 * (lengths.forearm_m - arm.forearm_m),
+        "given_upper_arm_mm": 1000 * (arm.given_upper_arm_m - arm.upper_arm_m),
+        "given_forearm_mm": 1000 * (arm.given_forearm_m - arm.forearm_m),
+        "swap_frames": int(estimate.swapped.any(axis=1).sum()), "true_swaps": int(obs.swapped.sum()),
+        "swap_agree": float(np.mean(estimate.swapped[:, :3].any(axis=1) == obs.swapped))})
+    return arm_input(estimate, side, obs.camera)
+
+
+def scene_rows() -> list[list[str]]:
+    """Per source, viewpoint and σ: the estimated scene's errors (--scene estimated)."""
+    pooled: dict[tuple, list[dict]] = defaultdict(list)
+    for (trial, vp, sigma), parts in SCENE_ERRORS.items():
+        pooled[(load_trial(trial).source, vp, sigma)] += parts
+    rows = []
+    for (source, vp, sigma), parts in sorted(pooled.items()):
+        torso = np.concatenate([p["torso_deg"] for p in parts])
+        shoulder = np.concatenate([p["shoulder_mm"] for p in parts])
+        l1 = np.array([p["upper_arm_mm"] for p in parts])
+        l2 = np.array([p["forearm_mm"] for p in parts])
+        rows.append([source, vp, f"{sigma:g}", f"{np.mean(torso):.1f}/{np.median(torso):.1f}/{np.percentile(torso, 95):.1f}",
+                     f"{np.mean(shoulder):.0f}/{np.median(shoulder):.0f}", f"{np.mean(np.abs(l1)):.1f} ({np.max(np.abs(l1)):.1f})",
+                     f"{np.mean(np.abs(l2)):.1f} ({np.max(np.abs(l2)):.1f})",
+                     f"{100 * np.mean([p['swap_agree'] for p in parts]):.1f}%", f"{len(parts)}"])
+    return rows
+
+
+SCENE_HEAD = ["source", "view", "σ px", "torso err ° mean/med/p95", "shoulder err mm mean/med",
+              "|upper arm err| mm mean (max)", "|forearm err| mm mean (max)", "swap frames agree", "arms"]
 
 
 SCENES = {"given": given_scene, "estimated": estimated_scene}
@@ -119,7 +209,11 @@ def run(args) -> dict:
                         obs = observe(trial, setup, seed, ObservationModel(pixel_sigma_px=sigma))
                         options = SolveOptions(pixel_sigma_px=sigma, keep_wrist_misses=True, covariance=True)
                         for side, arm in obs.arms.items():
-                            inp = scene(obs, side)
+                            try:
+                                inp = scene(obs, side)
+                            except SceneSkipped as exc:
+                                SKIPPED[trial_name] = str(exc)
+                                continue
                             base = solve_batch(spec, inp, options)
                             truth = ArmTruth(arm.available, arm.elbow_in_camera_m, arm.wrist_in_camera_m)
                             for rname, rank in ranks.items():
@@ -229,6 +323,12 @@ def main(argv: list[str] | None = None) -> int:
     print(text_table(HEAD, rows))
     print("\ntargets at σ = 5 px (pooled over viewpoints):")
     print(text_table(TARGET_HEAD, trows))
+    srows = scene_rows()
+    if srows:
+        print("\nthe estimated scene against the truth:")
+        print(text_table(SCENE_HEAD, srows))
+    for name, why in SKIPPED.items():
+        print(f"skipped {name}: {why}")
     print(f"({time.perf_counter() - t0:.0f} s, seed {args.seed}, scene {args.scene})")
     command = "python benchmarks/real_motion.py " + " ".join(argv if argv is not None else sys.argv[1:])
     text = (f"`{command.strip()}` — scene {args.scene}; σ {args.sigmas}; {args.setups} camera setup(s) per "
@@ -236,7 +336,10 @@ def main(argv: list[str] | None = None) -> int:
             "Targets at σ = 5 px, pooled over viewpoints:\n\n" + markdown_table(TARGET_HEAD, trows) + "\n\n"
             "All rows (errors in mm as mean/median/p95; ORACLE = the candidate closest to the truth; "
             "cov. = the ORACLE candidate's 95 % ellipsoids holding the truth):\n\n"
-            + markdown_table(HEAD, rows) + "\n")
+            + markdown_table(HEAD, rows) + "\n"
+            + ("\nThe estimated scene against the truth (torso: rotation angle; lengths: |estimate − truth|):\n\n"
+               + markdown_table(SCENE_HEAD, srows) + "\n" if srows else "")
+            + "".join(f"\nSkipped {name}: {why}\n" for name, why in SKIPPED.items()))
     if args.markdown:
         with open(args.markdown, "w", encoding="utf-8") as fh:
             fh.write(text)

@@ -19,9 +19,9 @@ from armpose.scene.torso import TorsoFit
 from armpose.scene.types import CameraGeometry, SceneHints
 
 ASSUMED_HEIGHT_M = 1.70
-#: Below this cos ψ (turned by more than 60°) the shoulder line runs too close to the
-#: viewing ray for the width equation: the torso-height equation takes over.
-MIN_COS_FOR_WIDTH = 0.5
+#: Above this cos ψ (turned by less than 14°) the width equation blends in (weight 0 → 1
+#: at cos ψ = 1), see :func:`place_shoulders`.
+MIN_COS_FOR_WIDTH = 0.97
 
 
 @dataclass
@@ -109,10 +109,17 @@ def place_shoulders(choice: ScaleChoice, fit: TorsoFit, hints: SceneHints, geome
             raise InvalidInputError("hints.shoulder_in_camera_m", f"needs 'right' and 'left', each (N, 3): {exc}") from exc
         return np.broadcast_to(both, fit.R_camera_body.shape[:-2] + (2, 3))
     if choice.kind == "width":
-        by_width = depth.from_shoulder_width(fit.shoulder_rays, x, choice.width_m)
+        # The width equation is exact with exact axes, but its depth moves with cos ψ
+        # (tan ψ · δψ) and with the keypoints' offsets from the joint centres (a 1 cm
+        # offset on a 36 cm width is 3 % of the depth): on real detector-like keypoints it
+        # is 2–5× worse than the torso line, which a turn does not shorten. So the width
+        # fixes the torso height through the facing ratio, and the torso line the depth;
+        # the width equation only refines frames facing the camera (cos ψ ≥ 0.97).
         z_mid = depth.from_torso_height(fit.mid_rays, y, choice.width_m / ratio)
         by_torso = depth.shoulders_from_midpoint(fit.shoulder_rays, fit.mid_rays, z_mid, x, choice.width_m)
-        return np.where((fit.cos_yaw >= MIN_COS_FOR_WIDTH)[..., None, None], by_width, by_torso)
+        by_width = depth.from_shoulder_width(fit.shoulder_rays, x, choice.width_m)
+        w = np.clip((fit.cos_yaw - MIN_COS_FOR_WIDTH) / (1.0 - MIN_COS_FOR_WIDTH), 0.0, 1.0)[..., None, None]
+        return np.where(np.isfinite(by_width), w * by_width + (1 - w) * by_torso, by_torso)
     if choice.kind == "floor":
         up_w = np.asarray(hints.up_in_world, float)
         z_mid = depth.from_floor(fit.mid_rays, geometry.R_camera_world, geometry.t_camera_world_m, up_w,

@@ -43,6 +43,11 @@ NOSE_FORWARD_PER_TORSO = 0.2
 MAX_YAW_RATE_RAD_S = 3.0
 #: Quantile of the sequence's width/height ratio taken as "facing the camera".
 FACING_QUANTILE = 0.95
+#: Shoulder (joint-centre) width over torso height of an adult facing the camera
+#: (≈ 0.36 / 0.50 m; Winter 2009's biacromial 0.259 H less the joint-centre insets, over
+#: the 0.28 H torso of armpose.scene.depth), and how far a sequence's own may stray from it.
+FACING_RATIO_PRIOR = 0.72
+FACING_PRIOR_TOLERANCE = 0.2
 #: Smoothing (Gaussian σ) [frames] of the ratios that give the facing ratio.
 RATIO_SMOOTHING_FRAMES = 2.0
 
@@ -142,8 +147,7 @@ def fit_torso(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarr
         # peak of the ratio (a turn passes through "facing" quickly), and arccos is steep
         # there: 1 % on the ratio is 8° at a 30° turn.
         light = g if sigma_frames <= RATIO_SMOOTHING_FRAMES else _axes(obs, RATIO_SMOOTHING_FRAMES, up_in_camera)
-        ratio_ref = np.array([_quantile(light["ratios"][..., k], obs.w_shoulder if k == 0 else obs.w_hips_lr)
-                              for k in range(2)])
+        ratio_ref = facing_ratio(light["ratios"], obs.w_shoulder, obs.w_hips_lr)
     ratio_ref = np.asarray(ratio_ref, dtype=float)
     cos_parts = ratios / ratio_ref
     weight = np.stack([np.isfinite(cos_parts[..., 0]) * 2.0, np.isfinite(cos_parts[..., 1]) * 1.0], axis=-1)
@@ -196,6 +200,24 @@ def _axes(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarray |
     return {"s": s, "y": y, "e1": e1, "e2": e2, "view": view, "torso_angle": torso_angle,
             "ratios": np.stack([width_s / torso_angle, width_h / torso_angle], axis=-1),
             "shoulder_rays": np.stack([s + a_s / 2, s - a_s / 2], axis=-2), "mid_rays": np.stack([s, h], axis=-2)}
+
+
+def facing_ratio(ratios: np.ndarray, w_shoulder: np.ndarray, w_hips: np.ndarray) -> np.ndarray:
+    """(2,) facing-camera (shoulder, hip) width over torso height from the sequence.
+
+    The shoulders' is the :data:`FACING_QUANTILE` of the frames' ratios (the subject faced
+    the camera at some point), unless it is more than :data:`FACING_PRIOR_TOLERANCE` away
+    from the anthropometric :data:`FACING_RATIO_PRIOR` — a sequence seen from the side, or
+    noise and outliers on narrow widths — where the prior is taken. The hips' is the
+    shoulders' times the median hip-to-shoulder width ratio, which a turn does not change.
+    """
+    shoulder = _quantile(ratios[..., 0], w_shoulder)
+    if not (abs(shoulder / FACING_RATIO_PRIOR - 1.0) <= FACING_PRIOR_TOLERANCE):
+        shoulder = FACING_RATIO_PRIOR
+    wide = (ratios[..., 0] > 0.5 * shoulder) & (w_hips > 0) & (w_shoulder > 0)
+    rel = ratios[..., 1][wide] / ratios[..., 0][wide]
+    rel = rel[np.isfinite(rel)]
+    return np.array([shoulder, shoulder * (float(np.median(rel)) if rel.size else np.nan)])
 
 
 def _quantile(values: np.ndarray, weights: np.ndarray) -> float:

@@ -109,7 +109,7 @@ class SceneHints:
     up_in_world: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
     on_floor: bool = False
     pixel_sigma_px: float | None = None
-    smoothing_s: float = 0.25
+    smoothing_s: float = 0.1
     fps: float = 30.0
 
     def validate(self) -> None:
