@@ -85,7 +85,13 @@ _ESTIMATES: dict[int, object] = {}
 SCENE_ERRORS: dict[tuple, list[dict]] = defaultdict(list)
 
 
-def _scene_of(obs: Observation):
+def estimated_scene_measured_lengths(obs: Observation, side: str) -> BatchInput:
+    """As :func:`estimated_scene`, with the segment lengths measured (the given scene's,
+    with its errors) instead of estimated: the shoulders and the torso from 2D."""
+    return _from_estimate(obs, side, _scene_of(obs, measured_lengths=True))
+
+
+def _scene_of(obs: Observation, measured_lengths: bool = False):
     """The estimate of ``obs`` (computed once for both arms)."""
     from armpose.scene import SceneHints, estimate_scene
 
@@ -93,16 +99,14 @@ def _scene_of(obs: Observation):
     if key not in _ESTIMATES:
         _ESTIMATES.clear()  # one observation at a time
         rng = np.random.default_rng(obs.seed)
-        arms = list(obs.arms.values())
         both = [a.shoulder_in_camera_m for a in obs.arms.values()]
         hints = SceneHints(up_in_world=_lab_up(obs), fps=1.0 / float(np.median(np.diff(obs.timestamps_s))))
         if len(both) == 2:
             width = float(np.nanmedian(np.linalg.norm(both[0] - both[1], axis=1)))
             hints.shoulder_width_m = width + SHOULDER_WIDTH_ERROR_M * rng.standard_normal()
-        else:  # one arm in the trial: its given lengths stand for the tape measure
+        if measured_lengths or len(both) != 2:  # a tape measure's lengths (the given scene's)
             hints.upper_arm_m = {s: a.given_upper_arm_m for s, a in obs.arms.items()}
             hints.forearm_m = {s: a.given_forearm_m for s, a in obs.arms.items()}
-            hints.height_m = float(np.clip(arms[0].upper_arm_m / 0.186, 1.4, 2.1))
         try:
             _ESTIMATES[key] = estimate_scene(obs.track, obs.calibrated_camera, hints)
         except InvalidInputError as exc:
@@ -164,7 +168,8 @@ SCENE_HEAD = ["source", "view", "σ px", "torso err ° mean/med/p95", "shoulder 
               "|upper arm err| mm mean (max)", "|forearm err| mm mean (max)", "swap frames agree", "arms"]
 
 
-SCENES = {"given": given_scene, "estimated": estimated_scene}
+SCENES = {"given": given_scene, "estimated": estimated_scene,
+          "estimated-measured-lengths": estimated_scene_measured_lengths}
 
 
 def rankings(spec, sources: list[str]) -> dict:

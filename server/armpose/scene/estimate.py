@@ -15,6 +15,7 @@ import numpy as np
 
 from armpose.body2d import BodyTrack
 from armpose.errors import InvalidInputError
+from armpose.scene.arm_evidence import best_costs, sign_llr
 from armpose.scene.lengths import estimate_arm_lengths
 from armpose.scene.profile import SubjectProfile
 from armpose.scene.scale import choose_scale, metric_dimensions, place_shoulders
@@ -56,15 +57,19 @@ def _load_profile(hints: SceneHints) -> SubjectProfile | None:
     return SubjectProfile.load(hints.profile)
 
 
+def _has_arm(track: BodyTrack, side: str) -> bool:
+    return all(track.has(f"{side}_{j}") for j in ("shoulder", "elbow", "wrist"))
+
+
 def _torso_pass(geometry: CameraGeometry, pixels: np.ndarray, track: BodyTrack, hints: SceneHints,
                 sigma_frames: float, up: np.ndarray | None, ratio_ref, sigma_px: float, fps: float,
-                fixed_sign=None) -> TorsoFit:
+                fixed_sign=None, extra_llr=None) -> TorsoFit:
     """The torso fit of ``pixels`` (..., N, J, 2) (the track's own, or noisy replicas)."""
     cam = geometry.camera
     rays = {j: cam.pixels_to_rays(pixels[..., track.joints.index(j), :]) for j in TORSO_JOINTS if track.has(j)}
     weights = {j: track.score(j) for j in rays}
     obs = observe(rays, weights)
-    return fit_torso(obs, sigma_frames, up, ratio_ref, sigma_px / cam.fx_px, 1.0 / fps, fixed_sign)
+    return fit_torso(obs, sigma_frames, up, ratio_ref, sigma_px / cam.fx_px, 1.0 / fps, fixed_sign, extra_llr)
 
 
 def _rotation_angle_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -111,6 +116,24 @@ def estimate_scene(track: BodyTrack, calibrated_camera, hints: SceneHints | None
     fit = _torso_pass(geometry, fixed.points_px, fixed, hints, sigma_frames, up, ratio_ref, sigma_px, fps)
     choice = choose_scale(hints, profile, geometry)
     shoulders = place_shoulders(choice, fit, hints, geometry)                     # (N, 2, 3)
+    dims = metric_dimensions(hints.metric_points_m) if hints.metric_points_m is not None else {}
+    sign_text = "nose + perspective cues, two-state chain"
+    if hints.arm_sign_evidence:  # the arms vote on the turn's sign (armpose.scene.arm_evidence)
+        torso_m = _median_torso_m(shoulders, fit)
+        provisional = {side: _arm_lengths(side, fixed, geometry, shoulders[:, k], hints, profile, dims, fps, sigma_px,
+                                          rng, torso_m if choice.kind != "reference" else None)
+                       for k, side in enumerate(SIDES) if _has_arm(fixed, side)}
+        costs = []
+        for s in (1.0, -1.0):
+            hyp = _torso_pass(geometry, fixed.points_px, fixed, hints, sigma_frames, up, fit.ratio_ref, sigma_px, fps,
+                              fixed_sign=np.full(fixed.n, s))
+            hyp_shoulders = place_shoulders(choice, hyp, hints, geometry)
+            costs.append(sum(best_costs(geometry.camera, fixed, side, hyp_shoulders[:, SIDES.index(side)],
+                                        hyp.R_camera_body, lengths, sigma_px) for side, lengths in provisional.items()))
+        fit = _torso_pass(geometry, fixed.points_px, fixed, hints, sigma_frames, up, fit.ratio_ref, sigma_px, fps,
+                          extra_llr=sign_llr(costs[0], costs[1]))
+        shoulders = place_shoulders(choice, fit, hints, geometry)
+        sign_text += " + the arms' plausibility under each sign"
     if not np.isfinite(shoulders).all() or not (shoulders[..., 2] > 0).all():
         bad = int(np.flatnonzero(~(np.isfinite(shoulders).all(axis=(1, 2)) & (shoulders[..., 2] > 0).all(1)))[0])
         raise InvalidInputError("track", f"{track.source}: no shoulder depth in front of the camera at frame {bad} "
@@ -126,7 +149,6 @@ def estimate_scene(track: BodyTrack, calibrated_camera, hints: SceneHints | None
     r_std = np.sqrt(np.nanmean(angle**2, axis=0) + fit.p_sign_wrong * np.degrees(2 * psi) ** 2)
     depth_std = np.nanstd(rep_shoulders[..., 2], axis=0)                          # (N, 2)
 
-    dims = metric_dimensions(hints.metric_points_m) if hints.metric_points_m is not None else {}
     torso_m = _median_torso_m(shoulders, fit)
     lengths = {}
     for k, side in enumerate(SIDES):
@@ -137,7 +159,7 @@ def estimate_scene(track: BodyTrack, calibrated_camera, hints: SceneHints | None
     used = {"swaps": f"{int(swapped.any(axis=1).sum())} frame(s) corrected (two-state Viterbi per pair)",
             "pixel_sigma_px": f"{sigma_px:.2f} ({'hint' if hints.pixel_sigma_px else 'estimated from the torso jitter'})",
             "up": up_text, "facing_ratio": ratio_text, "depth": choice.text,
-            "yaw_sign": "nose + perspective cues, two-state chain",
+            "yaw_sign": sign_text,
             "lengths": "; ".join(f"{s}: {lengths[s].method}" for s in SIDES)}
     width_m = float(np.nanmedian(np.linalg.norm(shoulders[:, 0] - shoulders[:, 1], axis=1)))
     out_profile = SubjectProfile(

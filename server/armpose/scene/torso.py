@@ -41,6 +41,9 @@ from armpose.scene.smooth import weighted_smooth
 NOSE_FORWARD_PER_TORSO = 0.2
 #: How fast a torso may turn about its up axis [rad/s] (sets the sign switching cost).
 MAX_YAW_RATE_RAD_S = 3.0
+#: Relative spread of log(right edge / left edge) that is not perspective: a real torso
+#: bends sideways and raises a shoulder (the synthetic rigid torso has none).
+PERSPECTIVE_MODEL_SD = 0.08
 #: Quantile of the sequence's width/height ratio taken as "facing the camera".
 FACING_QUANTILE = 0.95
 #: Shoulder (joint-centre) width over torso height of an adult facing the camera
@@ -127,7 +130,7 @@ def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def fit_torso(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarray | None = None,
               ratio_ref: np.ndarray | None = None, pixel_sigma_rad: float = 0.0, dt_s: float = 1 / 30,
-              fixed_sign: np.ndarray | None = None) -> TorsoFit:
+              fixed_sign: np.ndarray | None = None, extra_llr: np.ndarray | None = None) -> TorsoFit:
     """The torso axes of every frame (model in the module docstring).
 
     Args:
@@ -139,6 +142,8 @@ def fit_torso(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarr
         pixel_sigma_rad: keypoint noise as an angle (σ_px / f) for the sign cues.
         dt_s: frame interval [s].
         fixed_sign: (..., N) ±1 to use instead of the sign chain (Monte-Carlo replicas).
+        extra_llr: (..., N) more evidence for ψ > 0 [nats] (e.g. the arms',
+            :mod:`armpose.scene.arm_evidence`), added to the cues'.
     """
     g = _axes(obs, sigma_frames, up_in_camera)
     s, y, e1, e2, view, torso_angle, ratios = (g[k] for k in ("s", "y", "e1", "e2", "view", "torso_angle", "ratios"))
@@ -155,6 +160,8 @@ def fit_torso(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarr
     sin_abs = np.sqrt(1.0 - cos_yaw**2)
     if fixed_sign is None:
         llr = _sign_evidence(obs, s, y, e1, e2, view, torso_angle, ratio_ref[0], sin_abs, pixel_sigma_rad)
+        if extra_llr is not None:
+            llr = llr + np.nan_to_num(extra_llr)
         p_plus = _two_state_posterior(llr, sin_abs, MAX_YAW_RATE_RAD_S * dt_s)
         sign = np.where(p_plus >= 0.5, 1.0, -1.0)
         p_wrong = np.minimum(p_plus, 1.0 - p_plus)
@@ -241,7 +248,8 @@ def _sign_evidence(obs: TorsoObservation, s, y, e1, e2, view, torso_angle, ratio
     ratio = np.log(np.linalg.norm(obs.right_edge, axis=-1) / np.linalg.norm(obs.left_edge, axis=-1))
     width = ratio_s * torso_angle
     cue = -ratio * np.sign(_dot(e2, view)) / width
-    sd = np.hypot(0.02, 2 * sigma_rad / torso_angle) / width  # 2 % for a torso that is not a rigid plane
+    # 8 % for a torso that is not a rigid plane (lateral bending, a raised shoulder)
+    sd = np.hypot(PERSPECTIVE_MODEL_SD, 2 * sigma_rad / torso_angle) / width
     llr += np.where(obs.w_hips_lr > 0, np.nan_to_num(2 * sin_abs * cue / sd**2), 0.0)
     return llr
 

@@ -92,6 +92,8 @@ class SceneHints:
             with the extrinsics and ``height_m``, the shoulders' height above it fixes the
             depth.
         pixel_sigma_px: keypoint noise [px] (default: estimated from the track's jitter).
+        arm_sign_evidence: let the arms' plausibility vote on which shoulder is nearer
+            (:mod:`armpose.scene.arm_evidence`; two extra solves per arm).
         smoothing_s: temporal smoothing of the torso and depth (Gaussian σ) [s].
         fps: frame rate when the track has no timestamps [1/s].
     """
@@ -109,6 +111,7 @@ class SceneHints:
     up_in_world: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
     on_floor: bool = False
     pixel_sigma_px: float | None = None
+    arm_sign_evidence: bool = True
     smoothing_s: float = 0.1
     fps: float = 30.0
 
