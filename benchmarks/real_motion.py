@@ -165,7 +165,7 @@ def scene_rows() -> list[list[str]]:
 
 
 SCENE_HEAD = ["source", "view", "σ px", "torso err ° mean/med/p95", "shoulder err mm mean/med",
-              "|upper arm err| mm mean (max)", "|forearm err| mm mean (max)", "swap frames agree", "arms"]
+              "upper arm abs err mm mean (max)", "forearm abs err mm mean (max)", "swap frames agree", "arms"]
 
 
 SCENES = {"given": given_scene, "estimated": estimated_scene,
