@@ -4,8 +4,6 @@ have them (tests/data/SOURCES.md) — and every bad file naming its key."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +11,7 @@ import pytest
 
 from armpose import CalibrationFileError, Camera
 from armpose.calibration import load_calibration, save_calibration
-from helpers import assert_close
+from helpers import assert_close, run_cli
 
 DATA = Path(__file__).parent / "data"
 POSE2SIM = DATA / "pose2sim" / "Calib_scene.toml"
@@ -27,10 +25,11 @@ def _fs_text(matrix_key: str, dist_key: str, size: str, extra: str = "") -> str:
             f"   data: {list(CAM.distortion)}\n{extra}")
 
 
-def test_filestorage_round_trip_and_opencv_reads_it(tmp_path):
+@pytest.mark.parametrize("name", ["calib.yaml", "calib.xml", "calib.json"])
+def test_filestorage_round_trip_and_opencv_reads_it(tmp_path, name):
     import cv2
 
-    path = tmp_path / "calib.yaml"
+    path = tmp_path / name
     save_calibration(path, CAM)
     cal = load_calibration(path)
     assert cal.camera == CAM and cal.R_camera_world is None and cal.t_camera_world_m is None
@@ -83,8 +82,7 @@ def test_opencv_sample_calibration_file():
 
 
 def _size(camera) -> tuple[int, int]:
-    return (getattr(camera, "width_px", getattr(camera, "width", 0)),
-            getattr(camera, "height_px", getattr(camera, "height", 0)))
+    return camera.width_px, camera.height_px
 
 
 def test_pose2sim_calib_toml_every_camera_and_its_extrinsics():
@@ -211,13 +209,18 @@ def test_every_bad_file_names_the_file_and_key(tmp_path, name, text, key):
     assert str(path) in str(info.value) and "\n" not in str(info.value)
 
 
+def test_save_into_a_missing_folder_names_the_file(tmp_path):
+    with pytest.raises(CalibrationFileError, match="no such folder"):
+        save_calibration(tmp_path / "nope" / "c.yaml", CAM)
+
+
 @pytest.mark.parametrize("name, text, key", [BAD_FILES[1], BAD_FILES[11], BAD_FILES[15]])
-def test_cli_prints_one_line_and_exits_2_on_a_bad_calibration(tmp_path, name, text, key):
+def test_cli_prints_one_line_and_exits_2_on_a_bad_calibration(tmp_path, capsys, name, text, key):
     path = tmp_path / name
     path.write_text(text)
     (tmp_path / "f_1.json").write_text('{"people": []}')
-    out = subprocess.run([sys.executable, "-m", "armpose.cli", "keypoints", "openpose", str(tmp_path / "f_1.json"),
-                          "--camera-file", str(path), "--scale-free"], capture_output=True, text=True, timeout=120)
-    assert out.returncode == 2, out.stderr
-    lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1 and key in lines[0] and name in lines[0], out.stderr
+    code, _, err = run_cli(["keypoints", "openpose", tmp_path / "f_1.json", "--camera-file", path, "--scale-free"],
+                           capsys)
+    assert code == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and key in lines[0] and name in lines[0], err

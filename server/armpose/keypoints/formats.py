@@ -6,7 +6,8 @@ Formats (``fmt``; ``None`` = recognised from the document's shape):
   [x, y, c, …]}]}`` (OpenPose ``--write_json``, Pose2Sim, RTMLib's OpenPose-style output).
   ``person_id`` ``-1`` (or ``[-1]``) means "not tracked".
 - ``mmpose``: MMPose / RTMPose / YOLO-pose style instances ``{"keypoints": [[x, y], …] or
-  [x, y, v, …], "keypoint_scores": [...], "track_id"?}`` as
+  [x, y, v, …], "keypoint_scores": [...], "track_id"?}`` (or Ultralytics'
+  ``Results.to_json()``: ``"keypoints": {"x": [...], "y": [...], "visible": [...]}``) as
   * a per-image file: a list of instances (``MMPoseInferencer(pred_out_dir=…)`` on images),
     or ``{"predictions": [[instance, …], …]}`` (one list per image, the inferencer's result),
   * a per-video file: ``[{"frame_id": k, "instances": [...]}, …]`` (the inferencer on a video),
@@ -145,6 +146,8 @@ def _mmpose(doc: Any, source: str) -> Decoded:
         else:
             frames = [RawFrame(_instances(preds, f"{source}: predictions"))]
         return Decoded(frames, skeleton)
+    if isinstance(doc, dict) and "instances" in doc and "frame_id" not in doc:  # one image: {"instances": [...]}
+        return Decoded([RawFrame(_instances(doc["instances"], f"{source}: instances"))], skeleton)
     if isinstance(doc, dict) and ("instances" in doc or "keypoints" in doc):
         doc = [doc]  # one frame of a video file, or one instance
     if not isinstance(doc, list):
@@ -171,6 +174,8 @@ def _instances(items: Any, where: str) -> list[Detection]:
         key = f"{where}[{k}].keypoints"
         if not isinstance(p, dict) or "keypoints" not in p:
             raise InvalidInputError(key, "missing")
+        if isinstance(p["keypoints"], dict):  # Ultralytics YOLO-pose to_json(): {x: [...], y: [...], visible: [...]}
+            p = _ultralytics(p, key)
         try:
             raw = np.asarray(p["keypoints"], dtype=float)
         except (TypeError, ValueError) as exc:
@@ -196,6 +201,18 @@ def _instances(items: Any, where: str) -> list[Detection]:
     return out
 
 
+def _ultralytics(p: dict, key: str) -> dict:
+    kp = p["keypoints"]
+    if not all(isinstance(kp.get(c), list) for c in ("x", "y")):
+        raise InvalidInputError(key, "a keypoints object needs lists 'x' and 'y' (and 'visible')")
+    xs, ys = kp["x"], kp["y"]
+    scores = kp.get("visible")
+    if scores is None or len(xs) != len(ys) or len(scores) != len(xs):
+        raise InvalidInputError(key, "x, y and visible must be lists of one length")
+    return {"keypoints": [[x, y] for x, y in zip(xs, ys)], "keypoint_scores": scores,
+            **{k: p[k] for k in ("track_id",) if k in p}}
+
+
 def _mediapipe(doc: Any, source: str, image_size_px: tuple[int, int] | None) -> Decoded:
     if isinstance(doc, list) and doc and isinstance(doc[0], dict) and "landmarks" in doc[0] and "frame_id" in doc[0]:
         frames = []
@@ -203,12 +220,13 @@ def _mediapipe(doc: Any, source: str, image_size_px: tuple[int, int] | None) -> 
             number = entry.get("frame_id", i) if isinstance(entry, dict) else None
             if not isinstance(number, int):
                 raise InvalidInputError(f"{source}: [{i}].frame_id", f"must be an integer, got {number!r}")
-            frames.append(RawFrame(_landmarks(entry.get("landmarks"), f"{source}: [{i}]", image_size_px), number))
+            frames.append(RawFrame(landmark_detections(entry.get("landmarks"), f"{source}: [{i}]", image_size_px), number))
         return Decoded(frames, "blazepose33")
-    return Decoded([RawFrame(_landmarks(doc, source, image_size_px))], "blazepose33")
+    return Decoded([RawFrame(landmark_detections(doc, source, image_size_px))], "blazepose33")
 
 
-def _landmarks(doc: Any, source: str, image_size_px: tuple[int, int] | None) -> list[Detection]:
+def landmark_detections(doc: Any, source: str, image_size_px: tuple[int, int] | None) -> list[Detection]:
+    """Detections from MediaPipe-style normalised landmarks (one list per person)."""
     marks = doc.get("landmarks", doc.get("pose_landmarks")) if isinstance(doc, dict) else doc
     if not isinstance(marks, list):
         raise InvalidInputError(f"{source}: landmarks", "must be a list of {x, y, visibility} objects")
