@@ -36,8 +36,8 @@ from collections import defaultdict
 import numpy as np
 
 from armpose.errors import InvalidInputError
-from armpose.inputs import BatchInput, SolveOptions
-from armpose.batch import solve_batch
+from armpose.solver.inputs import BatchInput, SolveOptions
+from armpose.solver.batch import solve_batch
 from armpose.model.spec import load_model
 from armpose.realmotion import list_trials, load_trial
 from armpose.realmotion.cameras import VIEWPOINTS, camera_setups
@@ -227,6 +227,8 @@ def run(args) -> dict:
                                     slots = choose(spec, sol, obs.timestamps_s, m)
                                     parts[(source, vp, sigma, rname, m)].append(score(sol, truth, slots))
             print(f"  {trial_name} done", file=sys.stderr)
+    if not parts and SKIPPED:
+        raise SceneNotAvailable("nothing to score: " + "; ".join(f"{k} skipped ({v})" for k, v in SKIPPED.items()))
     return {key: summary(v) for key, v in parts.items()}
 
 

@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 from armpose.api import ArmPose
-from armpose.inputs import BatchInput, SolveOptions
+from armpose.solver.inputs import BatchInput, SolveOptions
 from armpose.scene import SceneHints
 from armpose.scene.synthetic import synthetic_body_track
 from armpose.sequence import decode

@@ -32,13 +32,19 @@ def build():
 @pytest.mark.parametrize("argv, message", [
     (["--viewpoints", "top"], "unknown 'top'"),
     (["--sources", "nobody", "--quick"], "no trial of ['nobody']"),
-    (["--scene", "estimated", "--quick", "--sources", "pyomeca"], "not available"),
     (["--sigmas", "x"], "could not convert"),
 ])
 def test_bench_bad_input_one_line(bench, capsys, argv, message):
     assert bench.main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and message in err, err
+
+
+def test_bench_estimated_scene_needs_both_shoulders(bench, capsys):
+    # The box lift has one arm: no second shoulder, no torso from 2D: said in one line, exit 2.
+    assert bench.main(["--scene", "estimated", "--quick", "--sources", "pyomeca", "--viewpoints", "front"]) == 2
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert last.startswith("error: nothing to score: pyomeca_box_lift skipped") and "both shoulders" in last, last
 
 
 def test_bench_quick_runs_and_writes_a_section(bench, tmp_path, capsys):

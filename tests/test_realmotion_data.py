@@ -111,8 +111,8 @@ def test_camera_setups_follow_their_class(viewpoint):
 
 def test_quiet_observation_is_exact(spec):
     """Without noise, offsets or scene errors the ORACLE candidate is the truth."""
-    from armpose.batch import solve_batch
-    from armpose.inputs import SolveOptions
+    from armpose.solver import solve_batch
+    from armpose.solver import SolveOptions
     from armpose.realmotion.evaluate import ArmTruth, choose, score
 
     trial = load_trial("kst_tennis_serve")

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from armpose.cli import main
-from armpose.flags import FrameStatus
-from armpose.inputs import BatchInput, SolveOptions
+from armpose.solver.flags import FrameStatus
+from armpose.solver.inputs import BatchInput, SolveOptions
 from armpose.scene import SceneHints
 from armpose.scene.synthetic import synthetic_body_track
 from armpose.track import TrackOptions, run_track
@@ -48,7 +48,7 @@ def test_an_absent_wrist_says_so(spec):
 
 
 def test_no_candidate_reason_gives_the_miss_in_mm(spec):
-    from armpose.batch import solve_batch
+    from armpose.solver import solve_batch
     from armpose.camera import Camera
 
     cam = Camera(1400.0, 1400.0, 960.0, 540.0)

@@ -16,7 +16,7 @@ import numpy as np
 
 from armpose.model.spec import ArmModelSpec
 from armpose.sequence import OnlineDecoder, decode
-from armpose.solution import BatchSolution
+from armpose.solver.solution import BatchSolution
 
 CHI2_3_95 = 7.814727903251178  # 95 % quantile of χ² with 3 degrees of freedom
 

@@ -3,7 +3,7 @@
 Convention:
     Points are (N, 3) arrays in the laboratory (world) frame [m], NaN where a marker is
     missing. The body frame has the columns of ``R_world_body``: the person's right, up
-    and backwards (``z = x × y``), as ``armpose.inputs.FACING_CAMERA`` expects.
+    and backwards (``z = x × y``), as ``armpose.solver.frames.FACING_CAMERA`` expects.
 
 The joint-centre rules (docs/REAL_MOTION.md and benchmarks/data/real_motion/SOURCES.md):
 

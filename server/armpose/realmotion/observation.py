@@ -32,7 +32,7 @@ import numpy as np
 
 from armpose.body2d import BodyTrack
 from armpose.camera import Camera
-from armpose.inputs import BatchInput
+from armpose.solver.inputs import BatchInput
 from armpose.realmotion.cameras import CameraSetup, place_camera
 from armpose.realmotion.sources import SIDES
 from armpose.realmotion.trial import MotionTrial

@@ -9,7 +9,7 @@ Convention:
     World = the laboratory frame of the source [m]. ``R_world_body`` (N, 3, 3) has the
     body axes as columns (the person's right, up, backwards). An arm's own torso frame
     (SPEC §2: x lateral, y up) is the body frame for the right arm and the body frame
-    turned by π about y for the left (``armpose.batch.LEFT_ARM_FROM_BODY``).
+    turned by π about y for the left (``armpose.solver.frames.R_TORSO_BODY_LEFT``).
 """
 
 from __future__ import annotations
@@ -21,10 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
-from armpose.batch import LEFT_ARM_FROM_BODY
+from armpose.solver.frames import R_TORSO_BODY_LEFT as LEFT_ARM_FROM_BODY
 from armpose.errors import InvalidInputError
 from armpose.model.spec import ArmModelSpec
-from armpose.posture import PostureAngles, joint_angles
+from armpose.solver.posture import PostureAngles, joint_angles
 from armpose.realmotion.sources import JOINTS, SIDES
 
 ENV_DIR = "ARMPOSE_REAL_MOTION_DIR"

@@ -15,7 +15,7 @@ import numpy as np
 
 from armpose.body2d import BodyTrack
 from armpose.camera import Camera
-from armpose.inputs import BatchInput, SolveOptions
+from armpose.solver.inputs import BatchInput, SolveOptions
 from armpose.scene.types import ArmLengths
 
 #: Nats per unit of the solver's total cost.

@@ -32,7 +32,7 @@ import numpy as np
 
 from armpose.camera import Camera
 from armpose.lengths import lower_bounds
-from armpose.ray_sphere import intersect
+from armpose.scene.rays import intersect_rays
 from armpose.scene.types import ArmLengths
 
 #: Quantiles of the upper-arm and forearm bounds (the forearm's bound is looser: it takes
@@ -68,7 +68,7 @@ def forearm_bounds(camera: Camera, shoulder_in_camera_m: np.ndarray, elbow_px: n
     closest point when it misses); and (N,) the half-chord between the two roots [m]
     (0: the upper arm parallel to the image plane, where the bound is tight)."""
     d_e, d_w = camera.pixels_to_rays(elbow_px), camera.pixels_to_rays(wrist_px)
-    hits = intersect(tuple(d_e.T), tuple(shoulder_in_camera_m.T), upper_arm_m)
+    hits = intersect_rays(d_e, shoulder_in_camera_m, upper_arm_m)
     best = np.full(len(d_e), np.inf)
     for lam in (hits.near, hits.far):
         elbow = lam[:, None] * d_e

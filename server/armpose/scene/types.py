@@ -4,7 +4,7 @@ returns (:class:`SceneEstimate`), and the camera it accepts.
 Convention:
     Camera frame is OpenCV's (x right, y down, z forward). ``R_camera_body`` holds the
     body axes (x = the person's right, y = up, z = backwards) as columns in camera axes,
-    as :class:`armpose.inputs.BatchInput` ``R_camera_body`` does. Extrinsics are
+    as :class:`armpose.solver.inputs.BatchInput` ``R_camera_body`` does. Extrinsics are
     OpenCV's: ``x_camera = R_camera_world · x_world + t_camera_world_m``.
 """
 

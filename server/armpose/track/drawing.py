@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from armpose.errors import InvalidInputError
-from armpose.flags import FrameStatus
+from armpose.solver.flags import FrameStatus
 from armpose.track.pipeline import TrackResult
 
 SIDE_COLOUR = {"right": (40, 120, 255), "left": (230, 180, 40)}      # BGR

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from armpose.flags import FrameStatus
+from armpose.solver.flags import FrameStatus
 from armpose.io_json import frame_to_dict
 from armpose.scene.swaps import PAIRS
 from armpose.track.pipeline import TrackResult

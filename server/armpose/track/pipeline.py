@@ -12,11 +12,11 @@ import numpy as np
 from armpose.api import ArmPose
 from armpose.body2d import BodyTrack
 from armpose.errors import InvalidInputError
-from armpose.inputs import BatchInput, SolveOptions
+from armpose.solver.inputs import BatchInput, SolveOptions
 from armpose.scene import SceneEstimate, SceneHints, camera_geometry, estimate_scene
 from armpose.scene.types import SIDES
 from armpose.sequence import METHODS, decode
-from armpose.solution import BatchSolution
+from armpose.solver.solution import BatchSolution
 from armpose.track.reasons import frame_reasons
 
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from armpose.flags import FrameStatus
-from armpose.inputs import BatchInput, SolveOptions
-from armpose.ray_sphere import intersect
-from armpose.solution import BatchSolution
+from armpose.solver.flags import FrameStatus
+from armpose.solver.inputs import BatchInput, SolveOptions
+from armpose.scene.rays import intersect_rays
+from armpose.solver.solution import BatchSolution
 
 
 def _mm(x: float) -> str:
@@ -27,7 +27,7 @@ def frame_reasons(inp: BatchInput, solution: BatchSolution, chosen: np.ndarray, 
     d_e = cam.pixels_to_rays(inp.elbow_px[bad])
     d_w = cam.pixels_to_rays(inp.wrist_px[bad])
     shoulder, l1, l2 = inp.shoulder_in_camera_m[bad], inp.upper_arm_m[bad], inp.forearm_m[bad]
-    elbow_hits = intersect(tuple(d_e.T), tuple(shoulder.T), l1)
+    elbow_hits = intersect_rays(d_e, shoulder, l1)
     for k, i in enumerate(bad):
         status = FrameStatus(int(solution.status[i]))
         if status == FrameStatus.INVALID_INPUT:
@@ -53,10 +53,10 @@ def frame_reasons(inp: BatchInput, solution: BatchSolution, chosen: np.ndarray, 
             if not valid:
                 continue
             elbow = lam * d_e[k]
-            wrist_hits = intersect(tuple(d_w[k]), tuple(elbow), l2[k])
-            if wrist_hits.missed:
-                misses.append(f"{name} elbow by {_mm(float(wrist_hits.miss_m))}")
-            elif not (wrist_hits.near_valid or wrist_hits.far_valid):
+            wrist_hits = intersect_rays(d_w[k], elbow, l2[k])
+            if wrist_hits.missed[0]:
+                misses.append(f"{name} elbow by {_mm(float(wrist_hits.miss_m[0]))}")
+            elif not (wrist_hits.near_valid[0] or wrist_hits.far_valid[0]):
                 misses.append(f"{name} elbow: roots behind the camera")
         detail = ("the wrist ray misses the forearm sphere (l2 " + _mm(l2[k]) + ") of the " + " and of the ".join(misses)
                   + f" (tolerance {_mm(tol)})") if misses else "every candidate was eliminated"
