@@ -24,7 +24,7 @@ def weighted_smooth(values: np.ndarray, weights: np.ndarray, sigma_frames: float
     if robust and v.shape[-2] > 2:
         resid = np.linalg.norm(np.where(np.isfinite(v), v, 0.0) - np.nan_to_num(out), axis=-1)
         live = w > 0
-        scale = np.array([_mad(r[m]) for r, m in zip(resid.reshape(-1, resid.shape[-1]),
+        scale = np.array([robust_sd(r[m]) for r, m in zip(resid.reshape(-1, resid.shape[-1]),
                                                         live.reshape(-1, live.shape[-1]))]).reshape(resid.shape[:-1])
         scale = np.maximum(scale, 1e-12)[..., None]
         out = _gauss(v, w / (1.0 + (resid / (3.0 * scale)) ** 2), sigma_frames)
@@ -80,7 +80,7 @@ def _fill_nearest(x: np.ndarray) -> np.ndarray:
     return flat.reshape(x.shape)
 
 
-def _mad(x: np.ndarray) -> float:
+def robust_sd(x: np.ndarray) -> float:
     """Robust standard deviation (1.4826 · median absolute deviation), 0 for < 2 values."""
     if x.size < 2:
         return 0.0
@@ -97,4 +97,4 @@ def jitter_sigma_px(points_px: np.ndarray, confidence: np.ndarray) -> float:
     p = np.where((confidence > 0.05)[..., None], points_px, np.nan)
     d2 = p[2:] - 2 * p[1:-1] + p[:-2]
     d2 = d2[np.isfinite(d2)]
-    return _mad(d2) / np.sqrt(6.0) if d2.size >= 8 else 0.0
+    return robust_sd(d2) / np.sqrt(6.0) if d2.size >= 8 else 0.0

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armpose.scene.smooth import weighted_smooth
+from armpose.scene.smooth import robust_sd, weighted_smooth
 
 #: Forward offset of the nose from the shoulder line over the torso height (≈ 0.10 / 0.50 m).
 NOSE_FORWARD_PER_TORSO = 0.2
@@ -152,7 +152,14 @@ def fit_torso(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarr
         # peak of the ratio (a turn passes through "facing" quickly), and arccos is steep
         # there: 1 % on the ratio is 8° at a 30° turn.
         light = g if sigma_frames <= RATIO_SMOOTHING_FRAMES else _axes(obs, RATIO_SMOOTHING_FRAMES, up_in_camera)
-        ratio_ref = facing_ratio(light["ratios"], obs.w_shoulder, obs.w_hips_lr)
+        raw = _axes(obs, 0.0, up_in_camera)["ratios"][..., 0]
+        # The quantile of noisy ratios sits above the true one by about their noise: the
+        # raw ratio's frame-to-frame noise, reduced by the light smoothing.
+        diffs = np.diff(raw, n=2, axis=-1).ravel()  # second differences: a turn's trend drops out
+        noise = robust_sd(diffs[np.isfinite(diffs)]) / np.sqrt(6.0)
+        light_sigma = min(sigma_frames, RATIO_SMOOTHING_FRAMES)
+        noise = noise / np.sqrt(2.0 * np.sqrt(np.pi) * light_sigma) if light_sigma > 0 else noise
+        ratio_ref = facing_ratio(light["ratios"], obs.w_shoulder, obs.w_hips_lr, noise)
     ratio_ref = np.asarray(ratio_ref, dtype=float)
     cos_parts = ratios / ratio_ref
     weight = np.stack([np.isfinite(cos_parts[..., 0]) * 2.0, np.isfinite(cos_parts[..., 1]) * 1.0], axis=-1)
@@ -209,16 +216,17 @@ def _axes(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarray |
             "shoulder_rays": np.stack([s + a_s / 2, s - a_s / 2], axis=-2), "mid_rays": np.stack([s, h], axis=-2)}
 
 
-def facing_ratio(ratios: np.ndarray, w_shoulder: np.ndarray, w_hips: np.ndarray) -> np.ndarray:
+def facing_ratio(ratios: np.ndarray, w_shoulder: np.ndarray, w_hips: np.ndarray, noise: float = 0.0) -> np.ndarray:
     """(2,) facing-camera (shoulder, hip) width over torso height from the sequence.
 
     The shoulders' is the :data:`FACING_QUANTILE` of the frames' ratios (the subject faced
-    the camera at some point), unless it is more than :data:`FACING_PRIOR_TOLERANCE` away
+    the camera at some point) less ``noise`` (the ratios' noise lifts their quantile by
+    about that much), unless it is more than :data:`FACING_PRIOR_TOLERANCE` away
     from the anthropometric :data:`FACING_RATIO_PRIOR` — a sequence seen from the side, or
     noise and outliers on narrow widths — where the prior is taken. The hips' is the
     shoulders' times the median hip-to-shoulder width ratio, which a turn does not change.
     """
-    shoulder = _quantile(ratios[..., 0], w_shoulder)
+    shoulder = _quantile(ratios[..., 0], w_shoulder) - noise
     if not (abs(shoulder / FACING_RATIO_PRIOR - 1.0) <= FACING_PRIOR_TOLERANCE):
         shoulder = FACING_RATIO_PRIOR
     wide = (ratios[..., 0] > 0.5 * shoulder) & (w_hips > 0) & (w_shoulder > 0)
