@@ -14,7 +14,6 @@ COPY pyproject.toml README.md ./
 COPY server ./server
 COPY proto ./proto
 COPY client/python ./client/python
-COPY models ./models
 RUN python -m venv /opt/armpose \
  && /opt/armpose/bin/pip install . \
  && /opt/armpose/bin/armpose model show >/dev/null

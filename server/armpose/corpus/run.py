@@ -25,6 +25,7 @@ from distributed import Client, LocalCluster, as_completed
 from distributed.diagnostics.plugin import WorkerPlugin
 
 from armpose.api import ArmPose
+from armpose.corpus.keypoints import KeypointOptions, keypoint_table
 from armpose.corpus.sources import SequenceSource, discover, load_sequence
 from armpose.corpus.table import sequence_table
 from armpose.errors import ArmPoseError, InvalidInputError
@@ -53,11 +54,17 @@ class WarmUp(WorkerPlugin):
         warm_up(_solver(self.model).spec)
 
 
-def solve_source(source: SequenceSource, model: str | None = None, method: str = "viterbi",
-                 fps: float = 30.0) -> tuple[str, pa.Table | None, str | None]:
+def solve_source(source: SequenceSource, model: str | None = None, method: str = "viterbi", fps: float = 30.0,
+                 keypoints: KeypointOptions | None = None) -> tuple[str, pa.Table | None, str | None]:
     """Load, solve and decode one sequence: ``(sequence_id, table, None)``, or
-    ``(sequence_id, None, error message)`` when the source is bad (the run goes on)."""
+    ``(sequence_id, None, error message)`` when the source is bad (the run goes on).
+    Keypoint sources need ``keypoints`` (the calibration and what the tracks share)."""
     try:
+        if source.kind == "keypoints":
+            if keypoints is None:
+                raise InvalidInputError("camera_file", "keypoint sources need a calibration (--camera-file)")
+            return source.sequence_id, keypoint_table(source.sequence_id, source.path, keypoints, model, method,
+                                                      fps), None
         seq = load_sequence(source, fps)
         solver = _solver(model)
         request = seq.request
@@ -65,18 +72,19 @@ def solve_source(source: SequenceSource, model: str | None = None, method: str =
             request = replace(request, options=replace(request.options, covariance=True, keep_wrist_misses=True))
         solution = solver.solve_batch(request)
         chosen = decode(solver.spec, solution, seq.timestamps_s, method)
-        return source.sequence_id, sequence_table(source.sequence_id, solution, seq.timestamps_s, chosen), None
+        table = sequence_table(source.sequence_id, solution, seq.timestamps_s, chosen, side=request.side)
+        return source.sequence_id, table, None
     except ArmPoseError as exc:
         return source.sequence_id, None, f"{source.path}: {exc}"
 
 
 def solve_and_write(sources: list[SequenceSource], out_dir: str, model: str | None = None, method: str = "viterbi",
-                    fps: float = 30.0) -> list[tuple[str, int, str | None]]:
+                    fps: float = 30.0, keypoints: KeypointOptions | None = None) -> list[tuple[str, int, str | None]]:
     """One Dask task: :func:`solve_source` and :func:`write_table` for a few sequences;
     returns ``(sequence_id, rows written, error or None)`` for each."""
     done = []
     for source in sources:
-        sequence_id, table, error = solve_source(source, model, method, fps)
+        sequence_id, table, error = solve_source(source, model, method, fps, keypoints)
         if table is not None:
             write_table(output_file(Path(out_dir), sequence_id), table)
         done.append((sequence_id, 0 if table is None else table.num_rows, error))
@@ -108,7 +116,7 @@ class CorpusReport:
 def run_corpus(paths: list[str | Path], out: str | Path, *, scheduler: str | Client | None = None,
                workers: int | None = None, processes: bool = True, model: str | None = None,
                method: str = "viterbi", fps: float = 30.0, sequences_per_task: int | None = None,
-               progress: bool = True) -> CorpusReport:
+               keypoints: KeypointOptions | None = None, progress: bool = True) -> CorpusReport:
     """Solve and decode every sequence of ``paths`` into the Parquet dataset ``out`` (a directory).
 
     Args:
@@ -123,6 +131,8 @@ def run_corpus(paths: list[str | Path], out: str | Path, *, scheduler: str | Cli
         sequences_per_task: whole sequences per Dask task (default: enough tasks for
             8 per worker thread, at most 32 sequences each); results are still written
             (and resumed) sequence by sequence.
+        keypoints: the sources are keypoint files (each path one sequence), solved with
+            these options through :func:`armpose.track.run_track`.
         progress: show a tqdm bar on stderr.
     """
     if method not in ("viterbi", "greedy", "single"):
@@ -131,7 +141,7 @@ def run_corpus(paths: list[str | Path], out: str | Path, *, scheduler: str | Cli
         raise InvalidInputError("fps", f"must be > 0, got {fps}")
     if sequences_per_task is not None and sequences_per_task < 1:
         raise InvalidInputError("sequences_per_task", f"must be >= 1, got {sequences_per_task}")
-    sources = discover(paths)
+    sources = discover(paths, keypoints=keypoints is not None)
     out_dir = Path(out)
     if out_dir.exists() and not out_dir.is_dir():
         raise InvalidInputError("out", f"{out_dir} exists and is not a directory")
@@ -148,7 +158,7 @@ def run_corpus(paths: list[str | Path], out: str | Path, *, scheduler: str | Cli
         per_task = sequences_per_task or _auto_per_task(len(pending), sum(client.nthreads().values()))
         groups = [pending[i:i + per_task] for i in range(0, len(pending), per_task)]
         futures = client.map(solve_and_write, groups, out_dir=str(out_dir.resolve()), model=model, method=method,
-                             fps=fps, pure=False,
+                             fps=fps, keypoints=keypoints, pure=False,
                              key=[f"armpose-corpus-{i}-{g[0].sequence_id}" for i, g in enumerate(groups)])
         bar = _bar(len(pending), progress)
         for future, results in as_completed(futures, with_results=True):

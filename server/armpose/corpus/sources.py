@@ -8,6 +8,10 @@ A source is one file holding the frames of one sequence:
 
 The sequence id is the file's path relative to the directory it was found under, without
 its suffix (``subject3/take02``), so ids stay unique across folders.
+
+With keypoint sources (``keypoints=True``: ``armpose corpus --camera-file``) each path
+given is one sequence as ``armpose track`` reads it, a keypoint file or a folder of
+per-frame files; its id is its name (:mod:`armpose.corpus.keypoints`).
 """
 
 from __future__ import annotations
@@ -26,10 +30,12 @@ SUFFIXES = (".json",)
 
 @dataclass(frozen=True)
 class SequenceSource:
-    """Where one sequence comes from: its id and file."""
+    """Where one sequence comes from: its id, file (or folder) and kind
+    (``"request"``: a JSON solve request; ``"keypoints"``: keypoint files)."""
 
     sequence_id: str
     path: Path
+    kind: str = "request"
 
 
 @dataclass
@@ -41,8 +47,9 @@ class Sequence:
     timestamps_s: np.ndarray  # (N,)
 
 
-def discover(paths: list[str | Path]) -> list[SequenceSource]:
-    """Sources of ``paths`` (files, or directories searched recursively), sorted by id.
+def discover(paths: list[str | Path], keypoints: bool = False) -> list[SequenceSource]:
+    """Sources of ``paths`` (files, or directories searched recursively), sorted by id;
+    with ``keypoints``, each path is one keypoint sequence.
 
     Raises:
         InvalidInputError: a path that does not exist (field ``sources``), a file of an
@@ -51,7 +58,11 @@ def discover(paths: list[str | Path]) -> list[SequenceSource]:
     found: dict[str, SequenceSource] = {}
     for raw in paths:
         path = Path(raw)
-        if path.is_dir():
+        if keypoints:
+            if not path.exists():
+                raise InvalidInputError("sources", f"{path}: no such file or directory")
+            pairs = [(path.stem if path.is_file() else path.name, path)]
+        elif path.is_dir():
             files = sorted(p for p in path.rglob("*") if p.suffix in SUFFIXES and p.is_file())
             pairs = [(p.relative_to(path).with_suffix("").as_posix(), p) for p in files]
         elif path.is_file():
@@ -64,7 +75,7 @@ def discover(paths: list[str | Path]) -> list[SequenceSource]:
             if sequence_id in found and found[sequence_id].path != file:
                 raise InvalidInputError("sources", f"sequence id {sequence_id!r} given twice: "
                                                    f"{found[sequence_id].path} and {file}")
-            found[sequence_id] = SequenceSource(sequence_id, file)
+            found[sequence_id] = SequenceSource(sequence_id, file, "keypoints" if keypoints else "request")
     if not found:
         raise InvalidInputError("sources", f"no sequence ({', '.join(SUFFIXES)} files) in {', '.join(map(str, paths))}")
     return [found[k] for k in sorted(found)]

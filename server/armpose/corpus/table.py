@@ -3,8 +3,9 @@
 Columns (units in the names; frames: ``_in_camera`` = camera frame, ``_in_torso`` =
 torso frame of SPEC §3):
 
-- ``sequence_id``, ``frame`` (index in the sequence), ``timestamp_s``, ``status``
-  (FrameStatus name), ``error`` (``field: reason`` or null);
+- ``sequence_id``, ``person_id`` (keypoint sources; null for solve requests), ``side``,
+  ``frame`` (index in the sequence, or the source's frame number for keypoint sources),
+  ``timestamp_s``, ``status`` (FrameStatus name), ``error`` (``field: reason`` or null);
 - the chosen posture (the decoder's pick; nulls where the frame has no candidate):
   ``chosen_slot`` (-1: none), ``chosen_rank`` (its place in the frame's ranking, 0 = the
   single-frame best), ``joint_angles_rad`` (4), ``elbow_in_camera_m``, ``wrist_in_camera_m``,
@@ -36,7 +37,7 @@ _CANDIDATE = pa.struct([("slot", pa.int8()), ("joint_angles_rad", _vec(4)),
                         *[(name, _vec(3)) for name in _POINTS],
                         ("cost_total", _F64), ("flags", pa.uint32()), ("plausible", pa.bool_())])
 SCHEMA = pa.schema([
-    ("sequence_id", pa.string()), ("frame", pa.int32()), ("timestamp_s", _F64), ("status", pa.string()),
+    ("sequence_id", pa.string()), ("person_id", pa.string()), ("side", pa.string()), ("frame", pa.int32()), ("timestamp_s", _F64), ("status", pa.string()),
     ("error", pa.string()), ("chosen_slot", pa.int8()), ("chosen_rank", pa.int8()),
     ("joint_angles_rad", _vec(4)), *[(name, _vec(3)) for name in _POINTS],
     *[(f"cost_{part}", _F64) for part in COST_PARTS], ("cost_total", _F64),
@@ -60,7 +61,8 @@ def _masked(values: np.ndarray, mask: np.ndarray, dtype: pa.DataType) -> pa.Arra
 
 
 def sequence_table(sequence_id: str, solution: BatchSolution, timestamps_s: np.ndarray,
-                   chosen_slot: np.ndarray) -> pa.Table:
+                   chosen_slot: np.ndarray, *, side: str, person_id: str | None = None,
+                   frame_index: np.ndarray | None = None) -> pa.Table:
     """The rows of one sequence (schema :data:`SCHEMA`).
 
     Args:
@@ -68,6 +70,9 @@ def sequence_table(sequence_id: str, solution: BatchSolution, timestamps_s: np.n
         solution: the solver's output for its N frames.
         timestamps_s: (N,) frame times [s].
         chosen_slot: (N,) the decoder's slot per frame, -1 where none.
+        side: the arm (``"right"`` / ``"left"``).
+        person_id: the person of a keypoint source (None for solve requests).
+        frame_index: (N,) frame numbers (default 0..N-1).
     """
     n = solution.n
     rows = np.arange(n)
@@ -78,7 +83,9 @@ def sequence_table(sequence_id: str, solution: BatchSolution, timestamps_s: np.n
     flags = np.where(has, solution.flags[rows, k], 0).astype(np.uint32)
     columns: dict[str, pa.Array] = {
         "sequence_id": pa.array([sequence_id] * n, pa.string()),
-        "frame": pa.array(rows, pa.int32()),
+        "person_id": pa.array([person_id] * n, pa.string()),
+        "side": pa.array([side] * n, pa.string()),
+        "frame": pa.array(rows if frame_index is None else np.asarray(frame_index), pa.int32()),
         "timestamp_s": pa.array(np.asarray(timestamps_s, np.float64)),
         "status": pa.array([FrameStatus(int(s)).name for s in solution.status], pa.string()),
         "error": pa.array([errors.get(i) for i in range(n)], pa.string()),
