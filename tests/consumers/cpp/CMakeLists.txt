@@ -1,0 +1,23 @@
+cmake_minimum_required(VERSION 3.18)
+project(armpose_consumer LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 17)
+# Two ways to consume the client:
+#   default                                   find_package after `cmake --install` (CMAKE_PREFIX_PATH)
+#   -DARMPOSE_CLIENT_SOURCE_DIR=<client/cpp>  add_subdirectory, as FetchContent does: the
+#                                             client's tests and example must stay off
+set(ARMPOSE_CLIENT_SOURCE_DIR "" CACHE PATH "client/cpp source tree to add_subdirectory instead of find_package")
+if(ARMPOSE_CLIENT_SOURCE_DIR)
+  add_subdirectory("${ARMPOSE_CLIENT_SOURCE_DIR}" armpose_client)
+  foreach(unwanted armpose_client_tests armpose_example)
+    if(TARGET ${unwanted})
+      message(FATAL_ERROR "consuming client/cpp built its ${unwanted} target")
+    endif()
+  endforeach()
+  if(TARGET GTest::gtest)
+    message(FATAL_ERROR "consuming client/cpp looked for GoogleTest")
+  endif()
+else()
+  find_package(armpose_client 0.1 CONFIG REQUIRED)
+endif()
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE armpose::client)
