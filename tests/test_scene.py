@@ -260,3 +260,38 @@ def test_profile_lengths_are_used_as_given(spec):
     arms = {s: ArmLengths(0.31, 0.25, 0.0, 0.0, "test") for s in ("right", "left")}
     est = estimate_scene(track, Camera(1400.0, 1400.0, 960.0, 540.0), SceneHints(profile=SubjectProfile(arms=arms)))
     assert est.lengths["right"].upper_arm_m == 0.31 and "ASSUMED" in est.used["depth"]
+
+
+def test_the_arms_prefer_the_true_turn(spec):
+    # Under the wrong sign of the turn, the arm postures that explain the keypoints are less
+    # plausible: the arms' evidence picks the true sign where the turn is large.
+    from armpose.scene.arm_evidence import best_costs, sign_llr
+
+    track, truth = scene(spec, n_frames=200, yaw_amplitude_deg=0.0, yaw_offset_deg=35.0, sigma_px=1.0)
+    tpl = truth.template
+    # The mirrored turn: the same lateral axis in the image, its depth component negated.
+    x = truth.R_camera_body[:, :, 0].copy()
+    y = truth.R_camera_body[:, :, 1]
+    view = truth.shoulder_in_camera_m["right"] / np.linalg.norm(truth.shoulder_in_camera_m["right"], axis=1)[:, None]
+    x_flip = x - 2 * np.einsum("ni,ni->n", x, view)[:, None] * view
+    x_flip -= np.einsum("ni,ni->n", x_flip, y)[:, None] * y
+    x_flip /= np.linalg.norm(x_flip, axis=1)[:, None]
+    flip = np.stack([x_flip, y, np.cross(x_flip, y)], axis=-1)
+    costs = {}
+    for name, rot in (("true", truth.R_camera_body), ("flipped", flip)):
+        costs[name] = sum(best_costs(truth.camera, track, side, truth.shoulder_in_camera_m[side], rot,
+                                     ArmLengths(tpl.upper_arm_m[k], tpl.forearm_m[k], 0, 0, ""), 1.0)
+                          for k, side in enumerate(("right", "left")))
+    llr = sign_llr(costs["true"], costs["flipped"])
+    assert np.mean(llr > 0) > 0.7 and llr.sum() > 0, (np.mean(llr > 0), llr.sum())
+
+
+def test_facing_ratio_falls_back_to_the_prior_when_never_facing():
+    from armpose.scene.torso import FACING_RATIO_PRIOR, facing_ratio
+
+    ratios = np.stack([np.full(100, 0.2), np.full(100, 0.1)], axis=1)      # seen from the side: narrow
+    w = np.ones(100)
+    assert_close(facing_ratio(ratios, w, w), [FACING_RATIO_PRIOR, FACING_RATIO_PRIOR / 2], 1e-12, "side view")
+    ratios = np.stack([np.linspace(0.5, 0.7, 100), np.linspace(0.25, 0.35, 100)], axis=1)
+    got = facing_ratio(ratios, w, w, noise=0.01)
+    assert abs(got[0] - (np.quantile(ratios[:, 0], 0.95) - 0.01)) < 1e-12 and abs(got[1] / got[0] - 0.5) < 1e-12

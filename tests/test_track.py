@@ -148,3 +148,47 @@ def test_bad_files_are_one_line_and_exit_2(tmp_path, capsys):
         code = main([*argv, "--no-pictures", "--out", str(tmp_path / "out")])
         err = capsys.readouterr().err.strip()
         assert code == 2 and len(err.splitlines()) == 1 and needle in err, (argv, err)
+
+
+def test_pictures_on_the_users_video_and_as_mp4(tmp_path, capsys):
+    import cv2
+
+    video = tmp_path / "clip.mp4"
+    writer = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"mp4v"), 30.0, (1920, 1080))
+    frame = np.full((1080, 1920, 3), 90, np.uint8)
+    for _ in range(60):
+        writer.write(frame)
+    writer.release()
+    out = tmp_path / "out"
+    assert main(["track", *BASE, "--height-m", "1.79", "--video", str(video), "--every", "30", "--out", str(out)]) == 0
+    picture = cv2.imread(str(out / "frames" / "frame_000030.png"))
+    assert picture.shape[0] == 1080 and picture.shape[1] > 1920        # the whole video frame + the top view
+    assert abs(float(np.median(picture[:, :1920])) - 90) < 8             # drawn on the (compressed) video, not on white
+    assert main(["track", *BASE, "--height-m", "1.79", "--mp4", "--every", "10", "--out", str(tmp_path / "m")]) == 0
+    cap = cv2.VideoCapture(str(tmp_path / "m" / "frames" / "overlay.mp4"))
+    assert cap.isOpened() and int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) == 6
+    capsys.readouterr()
+
+
+def test_parquet_is_optional(tmp_path, spec):
+    from armpose.track import outputs
+
+    written = outputs.write_parquet(tmp_path / "t.parquet", {"a": [1.0, 2.0], "b": ["x", "y"]})
+    try:
+        import pyarrow.parquet as pq
+    except ImportError:
+        assert written is False and not (tmp_path / "t.parquet").exists()
+    else:
+        assert written and pq.read_table(tmp_path / "t.parquet").num_rows == 2
+
+
+def test_scene_benchmark_smoke(capsys):
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "scene_estimation.py"
+    module_spec = importlib.util.spec_from_file_location("scene_estimation", path)
+    bench = importlib.util.module_from_spec(module_spec)
+    module_spec.loader.exec_module(bench)
+    assert bench.main(["--scenes", "1", "--frames", "60", "--sigmas", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "width exact" in out and "scale-aligned" in out

@@ -229,7 +229,9 @@ def facing_ratio(ratios: np.ndarray, w_shoulder: np.ndarray, w_hips: np.ndarray,
     shoulder = _quantile(ratios[..., 0], w_shoulder) - noise
     if not (abs(shoulder / FACING_RATIO_PRIOR - 1.0) <= FACING_PRIOR_TOLERANCE):
         shoulder = FACING_RATIO_PRIOR
-    wide = (ratios[..., 0] > 0.5 * shoulder) & (w_hips > 0) & (w_shoulder > 0)
+    both = (w_hips > 0) & (w_shoulder > 0) & np.isfinite(ratios).all(axis=-1)
+    wide = both & (ratios[..., 0] > 0.5 * shoulder)   # widths well above the noise, if any
+    wide = wide if wide.any() else both
     rel = ratios[..., 1][wide] / ratios[..., 0][wide]
     rel = rel[np.isfinite(rel)]
     return np.array([shoulder, shoulder * (float(np.median(rel)) if rel.size else np.nan)])
