@@ -9,7 +9,7 @@ Convention:
     World = the laboratory frame of the source [m]. ``R_world_body`` (N, 3, 3) has the
     body axes as columns (the person's right, up, backwards). An arm's own torso frame
     (SPEC §2: x lateral, y up) is the body frame for the right arm and the body frame
-    turned by π about y for the left (``armpose.solver.frames.R_TORSO_BODY_LEFT``).
+    turned by π about y for the left (``armpose.solver.batch.LEFT_ARM_FROM_BODY``).
 """
 
 from __future__ import annotations
@@ -96,7 +96,7 @@ class MotionTrial:
 
     def joint_angles(self, spec: ArmModelSpec, side: str) -> PostureAngles:
         """True joint angles per frame through the product's posture IK
-        (:func:`armpose.posture.joint_angles`); rows of unavailable frames are NaN."""
+        (:func:`armpose.solver.posture.joint_angles`); rows of unavailable frames are NaN."""
         elbow, wrist = self.arm_in_torso_m(side)
         ok = self.available(side)
         safe_e = np.where(ok[:, None], elbow, [0.0, -0.3, 0.0])
