@@ -53,6 +53,8 @@ FACING_RATIO_PRIOR = 0.72
 FACING_PRIOR_TOLERANCE = 0.2
 #: Smoothing (Gaussian σ) [frames] of the ratios that give the facing ratio.
 RATIO_SMOOTHING_FRAMES = 2.0
+#: How many noise standard deviations the facing quantile sits above the true ratio.
+RATIO_NOISE_Z = 0.5
 
 
 @dataclass
@@ -159,7 +161,7 @@ def fit_torso(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarr
         noise = robust_sd(diffs[np.isfinite(diffs)]) / np.sqrt(6.0)
         light_sigma = min(sigma_frames, RATIO_SMOOTHING_FRAMES)
         noise = noise / np.sqrt(2.0 * np.sqrt(np.pi) * light_sigma) if light_sigma > 0 else noise
-        ratio_ref = facing_ratio(light["ratios"], obs.w_shoulder, obs.w_hips_lr, noise)
+        ratio_ref = facing_ratio(light["ratios"], obs.w_shoulder, obs.w_hips_lr, RATIO_NOISE_Z * noise)
     ratio_ref = np.asarray(ratio_ref, dtype=float)
     cos_parts = ratios / ratio_ref
     weight = np.stack([np.isfinite(cos_parts[..., 0]) * 2.0, np.isfinite(cos_parts[..., 1]) * 1.0], axis=-1)
