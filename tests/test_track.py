@@ -192,3 +192,25 @@ def test_scene_benchmark_smoke(capsys):
     assert bench.main(["--scenes", "1", "--frames", "60", "--sigmas", "2"]) == 0
     out = capsys.readouterr().out
     assert "width exact" in out and "scale-aligned" in out
+
+
+@pytest.mark.parametrize("folder, skeleton, camera, person", [
+    ("body25b", "body25b", "0", ["--person", "0"]), ("halpe26", "halpe26", "2", [])])
+def test_armpose_track_on_real_pose2sim_files(tmp_path, capsys, folder, skeleton, camera, person):
+    # Real OpenPose-format output of Pose2Sim's demos with its own calibration (extrinsics,
+    # world z up, floor at 0; tests/data/SOURCES.md): the monocular estimate with a height
+    # of 1.70 m puts the shoulders 1.2–1.6 m above that floor.
+    data = Path(__file__).resolve().parent / "data" / "pose2sim"
+    out = tmp_path / "out"
+    argv = ["track", str(data / folder), "--camera-file", str(data / "Calib_scene.toml"), "--camera-name", camera,
+            "--skeleton", skeleton, "--height-m", "1.70", *person, "--no-pictures", "--quiet", "--out", str(out)]
+    assert main(argv) == 0, capsys.readouterr().err
+    lines = (out / "track.trc").read_text().splitlines()
+    data_rows = np.array([[float(v) for v in line.split("\t")] for line in lines[6:]])
+    names = lines[3].split("\t")
+    for marker in ("R_Shoulder", "L_Shoulder"):
+        z = data_rows[:, names.index(marker) + 2]
+        assert np.all((z > 1.2) & (z < 1.6)), (marker, z)
+    rows = list(csv.DictReader(open(out / "track.csv", encoding="utf-8")))
+    assert len(rows) == 12 and all(r["status"] == "OK" for r in rows)
+    assert json.loads((out / "track.json").read_text())["scene"]["used"]["up"] == "extrinsics (up_in_world)"

@@ -21,7 +21,7 @@ from armpose.scene.profile import SubjectProfile
 from armpose.scene.scale import choose_scale, metric_dimensions, place_shoulders
 from armpose.scene.smooth import jitter_sigma_px
 from armpose.scene.swaps import correct_swaps
-from armpose.scene.torso import TorsoFit, fit_torso, observe
+from armpose.scene.torso import FACING_RATIO_PRIOR, TorsoFit, fit_torso, observe
 from armpose.scene.types import SIDES, ArmLengths, CameraGeometry, SceneEstimate, SceneHints, camera_geometry
 
 REPLICAS = 16
@@ -114,6 +114,8 @@ def estimate_scene(track: BodyTrack, calibrated_camera, hints: SceneHints | None
         ratio_ref = np.array([profile.shoulder_width_m, hip]) / profile.torso_height_m
         ratio_text = "profile widths / torso height"
     fit = _torso_pass(geometry, fixed.points_px, fixed, hints, sigma_frames, up, ratio_ref, sigma_px, fps)
+    if ratio_ref is None and fit.ratio_ref[0] == FACING_RATIO_PRIOR:
+        ratio_text = f"anthropometric {FACING_RATIO_PRIOR} (the sequence's own was more than 20 % off)"
     choice = choose_scale(hints, profile, geometry)
     shoulders = place_shoulders(choice, fit, hints, geometry)                     # (N, 2, 3)
     dims = metric_dimensions(hints.metric_points_m) if hints.metric_points_m is not None else {}
