@@ -20,6 +20,8 @@ shoulders, then the wrists against the corrected elbows.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from armpose.body2d import BodyTrack
@@ -99,14 +101,14 @@ def correct_swaps(track: BodyTrack) -> tuple[BodyTrack, np.ndarray]:
     scale = _torso_size_px(track)
     points, conf = track.points_px.copy(), track.confidence.copy()
     mask = np.zeros((track.n, len(PAIRS)), bool)
-    parents = {"elbow": "shoulder", "wrist": "elbow"}
+    parent_of = {"elbow": "shoulder", "wrist": "elbow"}
     for pair in ("shoulder", "hip", "elbow", "wrist"):
         cols = _pair_columns(track, pair)
         if cols is None:
             continue
         li, ri = cols
         unary = np.full(track.n, SWAP_PRIOR)
-        parent_cols = _pair_columns(track, parents[pair]) if pair in parents else None
+        parent_cols = _pair_columns(track, parent_of[pair]) if pair in parent_of else None
         if parent_cols is not None:
             pl, pr = parent_cols
             limb = _limb_excess((points[:, pl], points[:, pr]), (points[:, li], points[:, ri]), scale)
@@ -115,6 +117,4 @@ def correct_swaps(track: BodyTrack) -> tuple[BodyTrack, np.ndarray]:
         points[swapped, li], points[swapped, ri] = points[swapped, ri], points[swapped, li].copy()
         conf[swapped, li], conf[swapped, ri] = conf[swapped, ri], conf[swapped, li].copy()
         mask[:, PAIRS.index(pair)] = swapped
-    from dataclasses import replace
-
     return replace(track, points_px=points, confidence=conf), mask

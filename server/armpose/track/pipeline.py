@@ -5,7 +5,7 @@ The library call behind ``armpose track`` (docs/TRACK.md), reused by ``armpose c
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -156,6 +156,4 @@ def run_track(track: BodyTrack, calibrated_camera, options: TrackOptions | None 
             bar.update(1)
     if bar is not None:
         bar.close()
-    from dataclasses import replace
-
     return TrackResult(scene, arms, times, scene.track.frame_index, replace(options, pixel_sigma_px=sigma), geometry)
