@@ -279,6 +279,13 @@ class ArmPoseClient:
         except grpc.RpcError as err:
             raise ArmPoseRpcError.from_rpc_error(err) from None
 
+    def track_body(self, camera: Camera, joints, points_px, confidence, timestamps_s=None, **hints):
+        """Whole-body keypoints to the scene and both arms (``armpose.v1.ArmPoseScene``;
+        arguments in :func:`armpose_client.scene.track_body`)."""
+        from armpose_client.scene import track_body
+
+        return track_body(self, camera, joints, points_px, confidence, timestamps_s, **hints)
+
     def check_motion(self, timestamps_s, joint_angles_rad=None, elbow_in_torso_m=None, wrist_in_torso_m=None, *,
                      upper_arm_m: float | None = None, forearm_m: float | None = None, smoothing_window: int = 0,
                      singular_threshold: float | None = None, timeout_s: float | None = None) -> MotionResult:

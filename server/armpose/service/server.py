@@ -21,6 +21,8 @@ from grpc_reflection.v1alpha import reflection
 from armpose.api import ArmPose
 from armpose.model.spec import ArmModelSpec
 from armpose.runtime import warm_up
+from armpose.service.scene import SERVICE_NAME as SCENE_SERVICE_NAME
+from armpose.service.scene import SceneServicer, add_scene_servicer
 from armpose.service.servicer import ArmPoseServicer, ServiceLimits
 from armpose_proto.v1 import armpose_service_pb2 as api_pb
 
@@ -64,9 +66,11 @@ def create_server(address: str = "127.0.0.1:0", model: str | Path | ArmModelSpec
     server = grpc.server(futures.ThreadPoolExecutor(max_workers=max_workers, thread_name_prefix="armpose-rpc"),
                          options=list(options.items()))
     add_servicer(ArmPoseServicer(arm, limits), server)
+    add_scene_servicer(SceneServicer(arm), server)  # whole-body keypoints (armpose.service.scene)
     health_servicer = health.HealthServicer()
     health_pb2_grpc.add_HealthServicer_to_server(health_servicer, server)
-    reflection.enable_server_reflection((SERVICE_NAME, health.SERVICE_NAME, reflection.SERVICE_NAME), server)
+    reflection.enable_server_reflection((SERVICE_NAME, SCENE_SERVICE_NAME, health.SERVICE_NAME, reflection.SERVICE_NAME),
+                                        server)
     port = server.add_insecure_port(address)
     if port == 0:
         raise OSError(f"cannot bind {address}")
@@ -75,7 +79,7 @@ def create_server(address: str = "127.0.0.1:0", model: str | Path | ArmModelSpec
         logging.getLogger("armpose.service").info("kernels warmed up in %.2f s", warm_up(arm.spec))
     if start:
         server.start()
-        for name in ("", SERVICE_NAME):
+        for name in ("", SERVICE_NAME, SCENE_SERVICE_NAME):
             health_servicer.set(name, health_pb2.HealthCheckResponse.SERVING)
     return server, port
 

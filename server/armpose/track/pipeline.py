@@ -126,8 +126,12 @@ def _timestamps(track: BodyTrack, fps: float) -> np.ndarray:
     return (track.frame_index - track.frame_index[0]) / fps
 
 
-def run_track(track: BodyTrack, calibrated_camera, options: TrackOptions | None = None) -> TrackResult:
+def run_track(track: BodyTrack, calibrated_camera, options: TrackOptions | None = None,
+              solver: ArmPose | None = None) -> TrackResult:
     """Scene estimation, then each arm solved and decoded over the sequence.
+
+    ``solver``: an :class:`armpose.api.ArmPose` to reuse (a server holds one); default one
+    built from ``options.model``.
 
     Raises:
         InvalidInputError: naming the field (track, options, hints, …).
@@ -137,7 +141,7 @@ def run_track(track: BodyTrack, calibrated_camera, options: TrackOptions | None 
     geometry = camera_geometry(calibrated_camera)
     scene = estimate_scene(track, geometry, options.hints)
     sigma = options.pixel_sigma_px or max(1.0, scene.pixel_sigma_px)
-    solver = ArmPose(options.model)
+    solver = solver or ArmPose(options.model)
     solve_options = SolveOptions(pixel_sigma_px=sigma, keep_wrist_misses=True, covariance=True,
                                  min_confidence=options.min_confidence)
     times = _timestamps(scene.track, options.hints.fps)
