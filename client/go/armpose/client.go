@@ -31,6 +31,8 @@ type Client struct {
 	conn *grpc.ClientConn
 	// Stub is the generated client, for calls or options the wrapper does not cover.
 	Stub pb.ArmPoseClient
+	// Scene is the generated client of armpose.v1.ArmPoseScene (whole-body keypoints).
+	Scene pb.ArmPoseSceneClient
 	// Timeout is applied to every unary call whose context has no deadline; 0 = none.
 	Timeout time.Duration
 }
@@ -46,7 +48,8 @@ func Dial(target string, opts ...grpc.DialOption) (*Client, error) {
 	if err != nil {
 		return nil, fmt.Errorf("armpose: dial %s: %w", target, err)
 	}
-	return &Client{conn: conn, Stub: pb.NewArmPoseClient(conn), Timeout: 30 * time.Second}, nil
+	return &Client{conn: conn, Stub: pb.NewArmPoseClient(conn), Scene: pb.NewArmPoseSceneClient(conn),
+		Timeout: 30 * time.Second}, nil
 }
 
 // Close closes the connection.
@@ -120,6 +123,15 @@ func (c *Client) Jacobian(ctx context.Context, req *pb.JacobianRequest) (*pb.Jac
 	ctx, cancel := c.ctx(ctx)
 	defer cancel()
 	return c.Stub.Jacobian(ctx, req)
+}
+
+// TrackBody sends one person's whole-body keypoints (and hints); the server estimates
+// the scene (shoulders, lengths, torso, swaps) and answers both arms' postures over the
+// sequence (docs/TRACK.md). A bad field fails the call with codes.InvalidArgument.
+func (c *Client) TrackBody(ctx context.Context, req *pb.TrackBodyRequest) (*pb.TrackBodyResponse, error) {
+	ctx, cancel := c.ctx(ctx)
+	defer cancel()
+	return c.Scene.TrackBody(ctx, req)
 }
 
 // Tracker is one TrackSequence session (one stream). Send chunks of frames, read
