@@ -144,10 +144,14 @@ Client::Client(const std::string& target, ClientOptions options) : options_(std:
   auto creds = options_.credentials ? options_.credentials : grpc::InsecureChannelCredentials();
   channel_ = grpc::CreateCustomChannel(target, creds, args);
   stub_ = pb::ArmPose::NewStub(channel_);
+  scene_stub_ = pb::ArmPoseScene::NewStub(channel_);
 }
 
 Client::Client(std::shared_ptr<grpc::Channel> channel, ClientOptions options)
-    : channel_(std::move(channel)), stub_(pb::ArmPose::NewStub(channel_)), options_(std::move(options)) {}
+    : channel_(std::move(channel)),
+      stub_(pb::ArmPose::NewStub(channel_)),
+      scene_stub_(pb::ArmPoseScene::NewStub(channel_)),
+      options_(std::move(options)) {}
 
 bool Client::WaitForConnected(std::chrono::milliseconds timeout) {
   return channel_->WaitForConnected(std::chrono::system_clock::now() + timeout);
@@ -174,6 +178,14 @@ ARMPOSE_UNARY(CheckMotion, pb::CheckMotionRequest, pb::CheckMotionResponse)
 ARMPOSE_UNARY(ForwardKinematics, pb::ForwardKinematicsRequest, pb::ForwardKinematicsResponse)
 ARMPOSE_UNARY(Jacobian, pb::JacobianRequest, pb::JacobianResponse)
 #undef ARMPOSE_UNARY
+
+pb::TrackBodyResponse Client::TrackBody(const pb::TrackBodyRequest& request) {
+  auto ctx = NewContext();
+  pb::TrackBodyResponse response;
+  grpc::Status status = scene_stub_->TrackBody(ctx.get(), request, &response);
+  if (!status.ok()) throw RpcError("TrackBody", status);
+  return response;
+}
 
 pb::ArmModel Client::GetModel() {
   auto ctx = NewContext();

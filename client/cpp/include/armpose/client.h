@@ -23,6 +23,8 @@
 #include "armpose/arrays.h"
 #include "armpose/v1/armpose_service.grpc.pb.h"
 #include "armpose/v1/armpose_service.pb.h"
+#include "armpose/v1/scene_service.grpc.pb.h"
+#include "armpose/v1/scene_service.pb.h"
 
 namespace armpose {
 
@@ -122,6 +124,9 @@ class Client {
   pb::ForwardKinematicsResponse ForwardKinematics(const pb::ForwardKinematicsRequest& request);
   // 6x4 stacked linear Jacobian of elbow and wrist for q.
   pb::JacobianResponse Jacobian(const pb::JacobianRequest& request);
+  // Whole-body keypoints of one person over N frames (+ hints): the server estimates
+  // the scene and answers both arms' postures (armpose.v1.ArmPoseScene, docs/TRACK.md).
+  pb::TrackBodyResponse TrackBody(const pb::TrackBodyRequest& request);
 
   pb::ArmPose::Stub& stub() { return *stub_; }
 
@@ -130,6 +135,7 @@ class Client {
 
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<pb::ArmPose::Stub> stub_;
+  std::unique_ptr<pb::ArmPoseScene::Stub> scene_stub_;
   ClientOptions options_;
 };
 
