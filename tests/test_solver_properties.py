@@ -91,9 +91,13 @@ def test_vectorised_equals_per_frame_pinocchio(scene, seed, sigma):
         assert fast.status == slow.status
         assert [c.slot for c in fast.candidates] == [c.slot for c in slow.candidates]
         for a, b in zip(fast.candidates, slow.candidates):
-            for name in ("elbow_in_camera_m", "wrist_in_camera_m", "elbow_in_torso_m", "wrist_in_torso_m",
-                         "joint_angles_rad", "limit_distance_rad"):
+            for name in ("elbow_in_camera_m", "wrist_in_camera_m", "elbow_in_torso_m", "wrist_in_torso_m"):
                 assert_close(getattr(a, name), getattr(b, name), 1e-9, f"frame {i} slot {a.slot} {name}")
+            # Angles agree to what 1e-9 m on a segment of length l allows: 1e-9 / l rad (a far
+            # camera puts rays near tangency, where round-off in the points reaches ~1e-9 m).
+            tol_rad = 1e-9 / min(scene.upper_arm_m, scene.forearm_m)
+            for name in ("joint_angles_rad", "limit_distance_rad"):
+                assert_close(getattr(a, name), getattr(b, name), tol_rad, f"frame {i} slot {a.slot} {name}")
             # Costs are dimensionless; a miss divided by a 1e-7 m tolerance (σ = 0) amplifies
             # round-off, so they agree relatively.
             scale = max(1.0, abs(b.cost["total"]))
