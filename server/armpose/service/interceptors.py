@@ -6,7 +6,8 @@
   RESOURCE_EXHAUSTED at once (never queued), so that idle streams or slow batches
   cannot take the capacity of the quick calls. Health and reflection are not counted.
 
-Both wrap only ``armpose.v1.ArmPose`` methods (other services pass through). The
+Both wrap the ``armpose.v1.ArmPose`` and ``armpose.v1.ArmPoseScene`` methods (health and
+reflection pass through). The
 handlers they wrap are ``async`` (unary) or async generators (TrackSequence).
 """
 
@@ -23,7 +24,7 @@ from grpc_status import rpc_status
 from armpose.service.status import ResourceLimitError, to_status
 
 log = logging.getLogger("armpose.service")
-PREFIX = "/armpose.v1.ArmPose/"
+PREFIXES = ("/armpose.v1.ArmPose/", "/armpose.v1.ArmPoseScene/")  # the services wrapped
 
 
 class Call:
@@ -74,14 +75,14 @@ class _Cached(grpc.aio.ServerInterceptor):
 
     async def intercept_service(self, continuation, details: grpc.HandlerCallDetails):
         method = details.method
-        if not method.startswith(PREFIX):
-            return await continuation(details)
         handler = self._handlers.get(method)
         if handler is None:
+            if not method.startswith(PREFIXES):
+                return await continuation(details)
             handler = await continuation(details)
             if handler is None:
                 return None
-            handler = self._handlers[method] = self.wrap(handler, method[len(PREFIX):])
+            handler = self._handlers[method] = self.wrap(handler, method.rsplit("/", 1)[-1])
         return handler
 
     def wrap(self, handler: grpc.RpcMethodHandler, name: str) -> grpc.RpcMethodHandler:
@@ -139,7 +140,8 @@ async def _fail(call: Call, context: grpc.aio.ServicerContext, exc: BaseExceptio
 
 
 # Which concurrency slot each ArmPose method takes (limits.ServiceLimits fields).
-SLOTS = {"TrackSequence": "max_streams", "SolveBatch": "max_batch_calls", "CheckMotion": "max_batch_calls"}
+SLOTS = {"TrackSequence": "max_streams", "SolveBatch": "max_batch_calls", "CheckMotion": "max_batch_calls",
+         "TrackBody": "max_batch_calls"}
 
 
 class ConcurrencyLimit(_Cached):

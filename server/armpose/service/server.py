@@ -30,11 +30,14 @@ from armpose.model.spec import ArmModelSpec
 from armpose.runtime import warm_up
 from armpose.service.interceptors import CallLog, ConcurrencyLimit
 from armpose.service.limits import ServiceLimits
+from armpose.service.scene import SERVICE_NAME as SCENE_SERVICE_NAME
+from armpose.service.scene import SceneServicer, add_scene_servicer
 from armpose.service.servicer import ArmPoseServicer, add_servicer
 from armpose.service.work import Worker
 from armpose_proto.v1 import armpose_service_pb2 as api_pb
 
 SERVICE_NAME = api_pb.DESCRIPTOR.services_by_name["ArmPose"].full_name  # "armpose.v1.ArmPose"
+SERVED = ("", SERVICE_NAME, SCENE_SERVICE_NAME)  # names whose health is reported
 DEFAULT_ADDRESS = "127.0.0.1:50051"
 DEFAULT_MAX_WORKERS = 2
 DEFAULT_DRAIN_S = 1.0
@@ -78,7 +81,7 @@ class Server:
         status = health_pb2.HealthCheckResponse.SERVING if serving else health_pb2.HealthCheckResponse.NOT_SERVING
 
         async def set_all():
-            for name in ("", SERVICE_NAME):
+            for name in SERVED:
                 await self.health_servicer.set(name, status)
         self._run(set_all()).result()
 
@@ -161,16 +164,18 @@ def create_server(address: str = "127.0.0.1:0", model: str | Path | ArmModelSpec
         server = grpc.aio.server(interceptors=[*interceptors, CallLog(), ConcurrencyLimit(limits)],
                                  options=list(options.items()))
         add_servicer(servicer, server)
+        add_scene_servicer(SceneServicer(arm, worker=worker), server)  # whole-body keypoints (service.scene)
         health_servicer = health.aio.HealthServicer()
         health_pb2_grpc.add_HealthServicer_to_server(health_servicer, server)
         if reflection_enabled:
-            reflection.enable_server_reflection((SERVICE_NAME, health.SERVICE_NAME, reflection.SERVICE_NAME), server)
+            reflection.enable_server_reflection((SERVICE_NAME, SCENE_SERVICE_NAME, health.SERVICE_NAME,
+                                                 reflection.SERVICE_NAME), server)
         port = (server.add_insecure_port(address) if server_credentials is None
                 else server.add_secure_port(address, server_credentials))
         if port == 0:
             raise OSError(f"cannot bind {address}")
         await server.start()
-        for name in ("", SERVICE_NAME):
+        for name in SERVED:
             await health_servicer.set(name, health_pb2.HealthCheckResponse.SERVING)
         return server, port, health_servicer
 

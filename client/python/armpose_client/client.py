@@ -148,6 +148,23 @@ class ArmPoseClient:
     def __exit__(self, *exc) -> None:
         self.close()
 
+    @classmethod
+    def replicas(cls, replicas: str | Iterable[str], *, max_attempts: int = 4, **kwargs) -> "ArmPoseClient":
+        """A client balancing over several replicas with gRPC ``round_robin``, retrying the
+        idempotent unary calls on UNAVAILABLE (:mod:`armpose_client.balancing`).
+
+        Args:
+            replicas: ``["127.0.0.1:p1", "127.0.0.1:p2", ...]`` or one target such as
+                ``"dns:///armpose-headless:50051"``.
+            max_attempts: attempts per unary call, the first included (2..5).
+            kwargs: as for the constructor (``timeout_s``, ``credentials``, ``options``...).
+        """
+        from armpose_client.balancing import channel_options, replicas_target
+
+        target = replicas_target(replicas if isinstance(replicas, str) else list(replicas))
+        options = channel_options(max_attempts) + list(kwargs.pop("options", None) or [])
+        return cls(target, options=options, **kwargs)
+
     def _call(self, rpc, request, timeout_s):
         try:
             return rpc(request, timeout=self.timeout_s if timeout_s is None else timeout_s)
@@ -278,6 +295,13 @@ class ArmPoseClient:
                     decoder=r.session.decoder, lag_frames=r.session.lag_frames)
         except grpc.RpcError as err:
             raise ArmPoseRpcError.from_rpc_error(err) from None
+
+    def track_body(self, camera: Camera, joints, points_px, confidence, timestamps_s=None, **hints):
+        """Whole-body keypoints to the scene and both arms (``armpose.v1.ArmPoseScene``;
+        arguments in :func:`armpose_client.scene.track_body`)."""
+        from armpose_client.scene import track_body
+
+        return track_body(self, camera, joints, points_px, confidence, timestamps_s, **hints)
 
     def check_motion(self, timestamps_s, joint_angles_rad=None, elbow_in_torso_m=None, wrist_in_torso_m=None, *,
                      upper_arm_m: float | None = None, forearm_m: float | None = None, smoothing_window: int = 0,
