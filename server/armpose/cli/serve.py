@@ -27,7 +27,7 @@ _LIMIT_HELP = {
     "max_lag_frames": "largest TrackSequence lag_frames",
     "max_frame_errors": "FrameErrors listed per answer (the first ones)",
     "max_streams": "open TrackSequence streams at once (one more: RESOURCE_EXHAUSTED)",
-    "max_batch_calls": "SolveBatch + CheckMotion calls at once (one more: RESOURCE_EXHAUSTED)",
+    "max_batch_calls": "SolveBatch + CheckMotion + TrackBody calls at once (one more: RESOURCE_EXHAUSTED)",
     "max_unary_calls": "other ArmPose calls at once (one more: RESOURCE_EXHAUSTED)",
     "stream_idle_timeout_s": "end a stream silent for this long [s] (0: never)",
     "inline_frames": "work on at most this many frames runs on the event loop",

@@ -29,7 +29,7 @@ class ServiceLimits:
         max_frame_errors: FrameErrors listed in one answer (the first ones; every bad
             frame's status says INVALID_INPUT).
         max_streams: open TrackSequence streams; one more gets RESOURCE_EXHAUSTED.
-        max_batch_calls: SolveBatch and CheckMotion calls running at once (each may take
+        max_batch_calls: SolveBatch, CheckMotion and TrackBody calls running at once (each may take
             the solver threads for a while); one more gets RESOURCE_EXHAUSTED.
         max_unary_calls: other ArmPose calls running at once.
         stream_idle_timeout_s: a stream that sends nothing for this long is ended with
