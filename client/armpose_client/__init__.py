@@ -5,6 +5,7 @@ It depends only on the generated ``armpose_proto`` package and grpcio, never on 
 """
 
 from armpose_client.client import ArmPoseClient, ArmPoseRpcError, FrameChunk
+from armpose_client.credentials import read_token, tls_credentials
 from armpose_client.types import (BatchResult, Camera, Candidate, CandidateArrays, CandidateFlag, FrameError,
                                   FrameResult, FrameStatus, ModelInfo, MotionResult, SolveOptions, TrackResult,
                                   Violation)
@@ -12,5 +13,5 @@ from armpose_client.types import (BatchResult, Camera, Candidate, CandidateArray
 __all__ = [
     "ArmPoseClient", "ArmPoseRpcError", "BatchResult", "Camera", "Candidate", "CandidateArrays", "CandidateFlag",
     "FrameChunk", "FrameError", "FrameResult", "FrameStatus", "ModelInfo", "MotionResult", "SolveOptions",
-    "TrackResult", "Violation",
+    "TrackResult", "Violation", "read_token", "tls_credentials",
 ]

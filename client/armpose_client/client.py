@@ -21,6 +21,7 @@ from grpc_health.v1 import health_pb2, health_pb2_grpc
 from grpc_status import rpc_status
 
 from armpose_client import arrays
+from armpose_client.credentials import token_metadata
 from armpose_client.types import (BatchResult, Camera, CandidateArrays, Candidate, FrameError, FrameResult,
                                   FrameStatus, JointInfo, ModelInfo, MotionResult, SolveOptions, TrackResult,
                                   Violation)
@@ -114,21 +115,24 @@ class ArmPoseClient:
     Args:
         target: ``host:port``.
         timeout_s: default deadline of every call [s] (None: no deadline).
-        credentials: ``grpc.ChannelCredentials`` for TLS (``grpc.ssl_channel_credentials()``);
-            None = plaintext.
+        credentials: ``grpc.ChannelCredentials`` for TLS
+            (:func:`armpose_client.credentials.tls_credentials`); None = plaintext.
+        token: bearer token sent as ``authorization: Bearer <token>`` on every call
+            (servers started with ``--token-file``); None = none.
         options: extra channel options, e.g. ``[("grpc.max_receive_message_length", n)]``.
             Default message limits: 64 MiB each way.
     """
 
     def __init__(self, target: str, timeout_s: float | None = 30.0,
                  credentials: grpc.ChannelCredentials | None = None,
-                 options: Iterable[tuple[str, object]] | None = None) -> None:
+                 options: Iterable[tuple[str, object]] | None = None, token: str | None = None) -> None:
         merged = {"grpc.max_receive_message_length": 64 * 1024 * 1024,
                   "grpc.max_send_message_length": 64 * 1024 * 1024}
         merged.update(dict(options or []))
         opts = list(merged.items())
         self.target = target
         self.timeout_s = timeout_s
+        self._metadata = token_metadata(token)
         self.channel = (grpc.secure_channel(target, credentials, options=opts) if credentials is not None
                         else grpc.insecure_channel(target, options=opts))
         self.stub = api_grpc.ArmPoseStub(self.channel)
@@ -150,7 +154,7 @@ class ArmPoseClient:
 
     def _call(self, rpc, request, timeout_s):
         try:
-            return rpc(request, timeout=self.timeout_s if timeout_s is None else timeout_s)
+            return rpc(request, timeout=self.timeout_s if timeout_s is None else timeout_s, metadata=self._metadata)
         except grpc.RpcError as err:
             raise ArmPoseRpcError.from_rpc_error(err) from None
 
@@ -267,7 +271,8 @@ class ArmPoseClient:
             if first:
                 yield api.TrackSequenceRequest(config=config)
 
-        call = self.stub.TrackSequence(requests(), timeout=self.timeout_s if timeout_s is None else timeout_s)
+        call = self.stub.TrackSequence(requests(), timeout=self.timeout_s if timeout_s is None else timeout_s,
+                                       metadata=self._metadata)
         try:
             for r in call:
                 yield TrackResult(

@@ -7,15 +7,23 @@ from __future__ import annotations
 
 import enum
 import json
+import os
 import sys
 
 import numpy as np
+
+from armpose.errors import InvalidInputError
 
 
 def register(sub) -> None:
     p = sub.add_parser("client", help="call a running ArmPose server")
     p.add_argument("--target", default="127.0.0.1:50051", help="server host:port (default %(default)s)")
     p.add_argument("--timeout-s", type=float, default=30.0, help="deadline per call [s]")
+    p.add_argument("--tls", action="store_true", help="TLS with the system's CA roots (implied by --tls-ca)")
+    p.add_argument("--tls-ca", metavar="PEM", help="CA that the server's certificate must chain to (TLS)")
+    p.add_argument("--tls-cert", metavar="PEM", help="client certificate, for servers requiring mutual TLS")
+    p.add_argument("--tls-key", metavar="PEM", help="private key of --tls-cert")
+    p.add_argument("--token-file", metavar="FILE", help="file whose first line is the bearer token")
     what = p.add_subparsers(dest="call", required=True, metavar="CALL")
     what.add_parser("health", help="print the server's health status")
     what.add_parser("model", help="print the server's arm model")
@@ -51,11 +59,31 @@ def _jsonable(value):
     return value
 
 
+def _security(args):
+    """(channel credentials or None, token or None) from the TLS/token flags."""
+    from armpose_client.credentials import read_token, tls_credentials
+
+    if bool(args.tls_cert) != bool(args.tls_key):
+        raise InvalidInputError("--tls-key" if args.tls_cert else "--tls-cert", "a client certificate needs its key")
+    for flag, path in (("--tls-ca", args.tls_ca), ("--tls-cert", args.tls_cert), ("--tls-key", args.tls_key),
+                       ("--token-file", args.token_file)):
+        if path is not None and not os.path.isfile(path):
+            raise InvalidInputError(flag, f"{path}: no such file")
+    try:
+        tls = args.tls or args.tls_ca or args.tls_cert
+        credentials = tls_credentials(args.tls_ca, args.tls_cert, args.tls_key) if tls else None
+        token = read_token(args.token_file) if args.token_file else None
+    except (OSError, ValueError) as exc:
+        raise InvalidInputError("--token-file" if isinstance(exc, ValueError) else "--tls-ca", str(exc)) from None
+    return credentials, token
+
+
 def run(args) -> int:
     from armpose_client import ArmPoseClient, ArmPoseRpcError, Camera
 
+    credentials, token = _security(args)
     try:
-        with ArmPoseClient(args.target, timeout_s=args.timeout_s) as client:
+        with ArmPoseClient(args.target, timeout_s=args.timeout_s, credentials=credentials, token=token) as client:
             if args.call == "health":
                 out = {"status": client.health()}
             elif args.call == "model":

@@ -10,7 +10,7 @@ Example:
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from concurrent import futures
 from pathlib import Path
 
@@ -34,7 +34,8 @@ def create_server(address: str = "127.0.0.1:0", model: str | Path | ArmModelSpec
                   max_message_bytes: int = ServiceLimits.max_message_bytes,
                   max_batch_frames: int = ServiceLimits.max_batch_frames,
                   start: bool = True, grpc_options: Iterable[tuple[str, object]] = (),
-                  warm: bool = True) -> tuple[grpc.Server, int]:
+                  warm: bool = True, interceptors: Sequence[grpc.ServerInterceptor] = (),
+                  server_credentials: grpc.ServerCredentials | None = None) -> tuple[grpc.Server, int]:
     """Build (and by default start) the ArmPose gRPC server.
 
     Args:
@@ -49,6 +50,10 @@ def create_server(address: str = "127.0.0.1:0", model: str | Path | ArmModelSpec
             "latency")]``; they override the message limits and ``grpc.so_reuseport=0``.
         warm: run the compiled kernels once before serving (:func:`armpose.runtime.warm_up`),
             so that the first call is not the one that loads them.
+        interceptors: server interceptors, outermost first (e.g. the token check of
+            :mod:`armpose.service.security`).
+        server_credentials: TLS/mTLS credentials (:func:`armpose.service.security.load_server_credentials`);
+            None = a plaintext port.
 
     Returns:
         The server and the bound port. Health status is SERVING once started; call
@@ -62,12 +67,13 @@ def create_server(address: str = "127.0.0.1:0", model: str | Path | ArmModelSpec
                "grpc.so_reuseport": 0}
     options.update(dict(grpc_options))
     server = grpc.server(futures.ThreadPoolExecutor(max_workers=max_workers, thread_name_prefix="armpose-rpc"),
-                         options=list(options.items()))
+                         options=list(options.items()), interceptors=list(interceptors))
     add_servicer(ArmPoseServicer(arm, limits), server)
     health_servicer = health.HealthServicer()
     health_pb2_grpc.add_HealthServicer_to_server(health_servicer, server)
     reflection.enable_server_reflection((SERVICE_NAME, health.SERVICE_NAME, reflection.SERVICE_NAME), server)
-    port = server.add_insecure_port(address)
+    port = (server.add_secure_port(address, server_credentials) if server_credentials is not None
+            else server.add_insecure_port(address))
     if port == 0:
         raise OSError(f"cannot bind {address}")
     server.health_servicer = health_servicer  # type: ignore[attr-defined]
