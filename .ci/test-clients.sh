@@ -5,8 +5,12 @@
 #
 # Steps: native deps (.ci/install-native-deps.sh), shared vectors up to date
 # (tools/gen_vectors.py --check), `armpose serve --host 127.0.0.1 --port 0` (port read
-# from its log), wait for grpc.health.v1 SERVING, C++ configure/build/ctest, Go
-# gen/vet/test, both example programs once, server stopped (SIGTERM) on exit.
+# from its log), wait for grpc.health.v1 SERVING, a throw-away CA + certificates + token
+# file (openssl), a TLS + token server and a mutual-TLS + token server (their addresses,
+# the CA, client certificate and token go to the tests as ARMPOSE_TLS_SERVER,
+# ARMPOSE_MTLS_SERVER, ARMPOSE_TLS_CA, ARMPOSE_TLS_CLIENT_CERT/_KEY, ARMPOSE_TOKEN),
+# C++ configure/build/ctest, Go gen/vet/test, both example programs once, servers
+# stopped (SIGTERM) and keys deleted on exit.
 #
 # Environment:
 #   PYTHON                     python with armpose installed (default <repo>/.venv/bin/python)
@@ -24,7 +28,8 @@ mkdir -p "$LOG_DIR"
 if ! command -v go >/dev/null && [ -x /usr/local/go/bin/go ]; then export PATH="/usr/local/go/bin:$PATH"; fi
 
 failures=()
-SERVER_PID=""
+SERVER_PIDS=()
+PKI="$LOG_DIR/pki"
 
 log() { echo "[test-clients] $*"; }
 
@@ -44,33 +49,71 @@ step() {
 }
 
 cleanup() {
-  if [ -n "$SERVER_PID" ] && kill -0 "$SERVER_PID" 2>/dev/null; then
-    log "stopping server (pid $SERVER_PID)"
-    kill -TERM "$SERVER_PID" 2>/dev/null
-    for _ in $(seq 1 100); do kill -0 "$SERVER_PID" 2>/dev/null || break; sleep 0.1; done
-    kill -KILL "$SERVER_PID" 2>/dev/null || true
-    wait "$SERVER_PID" 2>/dev/null || true
-  fi
+  local pid
+  for pid in "${SERVER_PIDS[@]}"; do
+    kill -0 "$pid" 2>/dev/null || continue
+    log "stopping server (pid $pid)"
+    kill -TERM "$pid" 2>/dev/null
+    for _ in $(seq 1 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+    kill -KILL "$pid" 2>/dev/null || true
+    wait "$pid" 2>/dev/null || true
+  done
+  rm -rf "$PKI"  # the throw-away keys
 }
 trap cleanup EXIT
 
+# start_server NAME VAR [serve flags...]: `armpose serve --host 127.0.0.1 --port 0 FLAGS` in
+# the background, its log in $LOG_DIR/NAME.log; exports VAR=127.0.0.1:<port>.
 start_server() {
-  : >"$LOG_DIR/server.log"
-  "$PY" -m armpose.cli serve --host 127.0.0.1 --port 0 >>"$LOG_DIR/server.log" 2>&1 &
-  SERVER_PID=$!
+  local name="$1" var="$2"; shift 2
+  local logfile="$LOG_DIR/$name.log"
+  : >"$logfile"
+  "$PY" -m armpose.cli serve --host 127.0.0.1 --port 0 "$@" >>"$logfile" 2>&1 &
+  local pid=$!
+  SERVER_PIDS+=("$pid")
   local port=""
   for _ in $(seq 1 300); do
-    port="$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9][0-9]*\).*/\1/p' "$LOG_DIR/server.log" | head -n1)"
+    port="$(sed -n 's/.*listening on 127\.0\.0\.1:\([0-9][0-9]*\).*/\1/p' "$logfile" | head -n1)"
     [ -n "$port" ] && break
-    kill -0 "$SERVER_PID" 2>/dev/null || break
+    kill -0 "$pid" 2>/dev/null || break
     sleep 0.1
   done
   if [ -z "$port" ]; then
-    log "server did not report its port; log:"; cat "$LOG_DIR/server.log"
+    log "server $name did not report its port; log:"; cat "$logfile"
     return 1
   fi
-  export ARMPOSE_SERVER="127.0.0.1:$port"
-  log "server pid $SERVER_PID on $ARMPOSE_SERVER (log: $LOG_DIR/server.log)"
+  export "$var=127.0.0.1:$port"
+  log "server $name pid $pid on 127.0.0.1:$port (log: $logfile)"
+}
+
+# A throw-away CA, server certificate (IP 127.0.0.1) and client certificate, made with
+# the openssl CLI under $PKI (build/, never committed), and a token file.
+make_pki() {
+  rm -rf "$PKI" && mkdir -p "$PKI" && chmod 700 "$PKI"
+  (
+    cd "$PKI" || exit 1
+    openssl req -x509 -newkey ec -pkeyopt ec_paramgen_curve:P-256 -nodes -days 1 -subj "/CN=armpose test CA" \
+      -keyout ca-key.pem -out ca.pem
+    openssl req -newkey ec -pkeyopt ec_paramgen_curve:P-256 -nodes -subj "/CN=127.0.0.1" \
+      -keyout server-key.pem -out server.csr
+    openssl x509 -req -in server.csr -CA ca.pem -CAkey ca-key.pem -CAcreateserial -days 1 -out server.pem \
+      -extfile <(printf 'subjectAltName=IP:127.0.0.1,DNS:localhost\nextendedKeyUsage=serverAuth\n')
+    openssl req -newkey ec -pkeyopt ec_paramgen_curve:P-256 -nodes -subj "/CN=armpose test client" \
+      -keyout client-key.pem -out client.csr
+    openssl x509 -req -in client.csr -CA ca.pem -CAkey ca-key.pem -CAcreateserial -days 1 -out client.pem \
+      -extfile <(printf 'extendedKeyUsage=clientAuth\n')
+    printf '# test tokens\n%s\n%s\n' "$(openssl rand -hex 24)" "$(openssl rand -hex 24)" >tokens
+  ) >"$LOG_DIR/pki.log" 2>&1 || { cat "$LOG_DIR/pki.log"; return 1; }
+  export ARMPOSE_TLS_CA="$PKI/ca.pem" ARMPOSE_TLS_CLIENT_CERT="$PKI/client.pem"
+  export ARMPOSE_TLS_CLIENT_KEY="$PKI/client-key.pem"
+  ARMPOSE_TOKEN="$(sed -n 2p "$PKI/tokens")"
+  export ARMPOSE_TOKEN ARMPOSE_REQUIRE_SECURITY_TESTS=1
+}
+
+start_secure_servers() {
+  local tls=(--tls-cert "$PKI/server.pem" --tls-key "$PKI/server-key.pem" --token-file "$PKI/tokens")
+  start_server tls-server ARMPOSE_TLS_SERVER "${tls[@]}" \
+    && start_server mtls-server ARMPOSE_MTLS_SERVER "${tls[@]}" --tls-client-ca "$PKI/ca.pem"
 }
 
 wait_healthy() {
@@ -131,9 +174,11 @@ if [ "${ARMPOSE_SKIP_NATIVE_DEPS:-0}" != 1 ]; then
 fi
 step "vectors up to date" "$PY" tools/gen_vectors.py --check
 if [ -z "${ARMPOSE_SERVER:-}" ]; then
-  step "start server" start_server || exit 1
+  step "start server" start_server server ARMPOSE_SERVER || exit 1
 fi
 step "server healthy" wait_healthy || exit 1
+step "test certificates (openssl)" make_pki || exit 1
+step "start TLS + token and mTLS + token servers" start_secure_servers || exit 1
 step "C++ build" cpp_build && { step "C++ tests (ctest)" cpp_test; step "C++ example" cpp_example; }
 step "Go build + vet" go_build && { step "Go tests" go_test; step "Go example" go_example; }
 

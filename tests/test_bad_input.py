@@ -96,7 +96,7 @@ def test_cli_malformed_json_is_one_line_and_nonzero():
     out = _cli(["solve"], stdin='{"camera": ')
     assert out.returncode == 2
     lines = out.stderr.strip().splitlines()
-    assert len(lines) == 1 and "<json>" in lines[0] and "Traceback" not in out.stderr
+    assert len(lines) == 1 and "input: not valid JSON" in lines[0] and "Traceback" not in out.stderr
 
 
 def test_cli_bad_value_names_the_field():

@@ -135,7 +135,10 @@ class Camera:
         p = str(path)
         if not Path(p).is_file():
             raise CalibrationFileError(p, "<file>", "no such file")
-        fs = cv2.FileStorage(p, cv2.FILE_STORAGE_READ)
+        try:  # OpenCV raises (cv2.error, or SystemError from its bindings) on an unparsable file
+            fs = cv2.FileStorage(p, cv2.FILE_STORAGE_READ)
+        except (cv2.error, SystemError) as exc:
+            raise CalibrationFileError(p, "<file>", f"not an OpenCV FileStorage file ({_first_line(exc)})") from None
         try:
             if not fs.isOpened():
                 raise CalibrationFileError(p, "<file>", "OpenCV FileStorage cannot open it")
@@ -154,6 +157,11 @@ class Camera:
                        skew=float(k[0, 1]), distortion=coefficients, width=int(width), height=int(height))
         except InvalidInputError as exc:
             raise CalibrationFileError(p, exc.field, exc.reason) from exc
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[-1][:200] if text else type(exc).__name__
 
 
 def calibrate_from_images(image_paths: list[str | Path], pattern_size: tuple[int, int],

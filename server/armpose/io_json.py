@@ -74,7 +74,8 @@ def parse_camera(value: Any, path: str) -> Camera:
                       cx=_number(obj["cx"], f"{path}.cx"), cy=_number(obj["cy"], f"{path}.cy"),
                       skew=_number(obj.get("skew", 0.0), f"{path}.skew"),
                       distortion=tuple(_number(v, f"{path}.distortion[{i}]") for i, v in enumerate(dist)),
-                      width=int(obj.get("width", 0)), height=int(obj.get("height", 0)))
+                      width=_pixels(obj.get("width", 0), f"{path}.width"),
+                      height=_pixels(obj.get("height", 0), f"{path}.height"))
     except InvalidInputError as exc:
         if exc.field.startswith(path):
             raise
@@ -147,6 +148,14 @@ def _number(value: Any, path: str) -> float:
     if not math.isfinite(value):
         raise InvalidInputError(path, "must be finite")
     return float(value)
+
+
+def _pixels(value: Any, path: str) -> int:
+    """An image size [px]: a whole number in 0..10^6 (0 = unknown)."""
+    number = _number(value, path)
+    if number != int(number) or not 0 <= number <= 1_000_000:
+        raise InvalidInputError(path, f"must be a whole number of pixels in 0..1000000, got {json.dumps(value)}")
+    return int(number)
 
 
 def _numbers(value: Any, size: int, path: str) -> np.ndarray:

@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 import sys
 
+from armpose.cli._input import check_output_path, json_array, json_model, json_number, read_json, require_object
 from armpose.errors import InvalidInputError
 from armpose.model.spec import load_model
 from armpose.motion import check_motion
@@ -39,16 +40,11 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    try:
-        text = sys.stdin.read() if args.input == "-" else open(args.input, encoding="utf-8").read()
-    except OSError as exc:
-        raise InvalidInputError("input", f"cannot read {args.input}: {exc.strerror}") from exc
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InvalidInputError("input", f"not valid JSON: {exc}") from exc
-    if not isinstance(doc, dict):
-        raise InvalidInputError("input", "must be a JSON object")
+    if not 0 <= args.indent <= 16:
+        raise InvalidInputError("--indent", f"must be in 0..16, got {args.indent}")
+    check_output_path(args.plot, "--plot")  # before the work, not after it
+    json_model(args.model)
+    doc = require_object(read_json(args.input))
     unknown = sorted(set(doc) - set(KEYS))
     if unknown:
         raise InvalidInputError(unknown[0], f"unknown field (expected one of {', '.join(KEYS)})")
@@ -63,15 +59,23 @@ def run(args) -> int:
     if args.plot:
         from armpose.motion_plot import plot_motion
 
-        plot_motion(load_model(args.model), doc["timestamps_s"], report, args.plot)
+        try:
+            plot_motion(load_model(args.model), doc["timestamps_s"], report, args.plot)
+        except OSError as exc:
+            raise InvalidInputError("--plot", f"cannot write {args.plot}: {exc.strerror or exc}") from None
     json.dump(report.to_dict(), sys.stdout, indent=args.indent or None)
     sys.stdout.write("\n")
     return 1 if (args.fail_on_violation and report.violations) else 0
 
 
 def _check(args, doc):
+    arrays = {key: json_array(doc[key], key) for key in KEYS[:4] if doc.get(key) is not None}
+    numbers = {key: json_number(doc[key], key) for key in KEYS[5:] if doc.get(key) is not None}
+    window = doc.get("smoothing_window", 0)
+    if isinstance(window, bool) or not isinstance(window, int) or not 0 <= window < 2**31:
+        raise InvalidInputError("smoothing_window", f"must be an integer in 0..2^31-1, got {json.dumps(window)[:40]}")
     return check_motion(
-        load_model(args.model), doc["timestamps_s"], q=doc.get("q_rad"),
-        elbow_in_torso_m=doc.get("elbow_in_torso_m"), wrist_in_torso_m=doc.get("wrist_in_torso_m"),
-        smoothing_window=doc.get("smoothing_window", 0), singular_threshold=doc.get("singular_threshold", 1e-3),
-        upper_arm_m=doc.get("upper_arm_m"), forearm_m=doc.get("forearm_m"))
+        load_model(args.model), arrays["timestamps_s"], q=arrays.get("q_rad"),
+        elbow_in_torso_m=arrays.get("elbow_in_torso_m"), wrist_in_torso_m=arrays.get("wrist_in_torso_m"),
+        smoothing_window=window, singular_threshold=numbers.get("singular_threshold", 1e-3),
+        upper_arm_m=numbers.get("upper_arm_m"), forearm_m=numbers.get("forearm_m"))

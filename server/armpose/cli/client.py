@@ -12,6 +12,8 @@ import sys
 
 import numpy as np
 
+from armpose.cli._input import check_number, read_json, require_object
+from armpose.cli.client_input import batch_kwargs, motion_kwargs, solve_kwargs
 from armpose.errors import InvalidInputError
 
 
@@ -36,11 +38,6 @@ def register(sub) -> None:
                         help="JSON {timestamps_s, joint_angles_rad | elbow_in_torso_m + wrist_in_torso_m}")
     m.add_argument("input", nargs="?", default="-")
     p.set_defaults(run=run)
-
-
-def _read(path: str) -> dict:
-    text = sys.stdin.read() if path == "-" else open(path, encoding="utf-8").read()
-    return json.loads(text)
 
 
 def _jsonable(value):
@@ -78,29 +75,38 @@ def _security(args):
     return credentials, token
 
 
-def run(args) -> int:
-    from armpose_client import ArmPoseClient, ArmPoseRpcError, Camera
+def _rpc_field(exc) -> str:
+    """The flag or request field an RPC error is about (for the one-line message)."""
+    import grpc
 
+    if exc.field_violations:
+        return exc.field_violations[0][0]
+    return {grpc.StatusCode.UNAUTHENTICATED: "--token-file", grpc.StatusCode.UNAVAILABLE: "--target",
+            grpc.StatusCode.DEADLINE_EXCEEDED: "--timeout-s"}.get(exc.code, "request")
+
+
+def run(args) -> int:
+    from armpose_client import ArmPoseClient, ArmPoseRpcError
+
+    check_number(args.timeout_s, "--timeout-s", 0, 86400, low_open=True)
     credentials, token = _security(args)
+    call, kwargs = args.call, {}
+    if call in ("solve", "batch", "check-motion"):
+        doc = require_object(read_json(args.input))
+        kwargs = {"solve": solve_kwargs, "batch": batch_kwargs, "check-motion": motion_kwargs}[call](doc)
     try:
         with ArmPoseClient(args.target, timeout_s=args.timeout_s, credentials=credentials, token=token) as client:
-            if args.call == "health":
+            if call == "health":
                 out = {"status": client.health()}
-            elif args.call == "model":
+            elif call == "model":
                 out = _jsonable(client.get_model())
-            elif args.call in ("solve", "batch"):
-                doc = _read(args.input)
-                camera = Camera(**doc.pop("camera"))
-                fn = client.solve_frame if args.call == "solve" else client.solve_batch
-                if args.call == "batch":
-                    doc = {k: (np.asarray(v, float) if isinstance(v, list) else v) for k, v in doc.items()}
-                out = _jsonable(fn(camera, **doc))
             else:
-                doc = _read(args.input)
-                out = _jsonable(client.check_motion(**{k: np.asarray(v, float) for k, v in doc.items()}))
+                fn = {"solve": client.solve_frame, "batch": client.solve_batch,
+                      "check-motion": client.check_motion}[call]
+                out = _jsonable(fn(**kwargs))
     except ArmPoseRpcError as exc:
-        fields = "".join(f"\n  field {f}: {d}" for f, d in exc.field_violations)
-        print(f"armpose client: {exc}{fields}", file=sys.stderr)
+        details = "".join(f"; field {f}: {d}" for f, d in exc.field_violations[1:])
+        print(f"armpose client: error: {_rpc_field(exc)}: {exc}{details}", file=sys.stderr)
         return 2
     json.dump(out, sys.stdout, indent=2)
     sys.stdout.write("\n")

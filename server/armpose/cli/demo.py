@@ -15,7 +15,15 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    from armpose.cli._input import check_number
     from armpose.demo import run_demo
+    from armpose.errors import InvalidInputError
+
+    for flag, value, low in (("--frames", args.frames, 1), ("--single-frames", args.single_frames, 0),
+                             ("--chunk", args.chunk, 1), ("--seed", args.seed, 0)):
+        if not low <= value <= 10_000_000:
+            raise InvalidInputError(flag, f"must be in {low}..10000000, got {value}")
+    check_number(args.sigma_px, "--sigma-px", 0, 1e4)
 
     run_demo(frames=args.frames, sigma_px=args.sigma_px, seed=args.seed, single_frames=args.single_frames,
              chunk=args.chunk)

@@ -3,8 +3,12 @@ with the results page (``armpose eval all`` writes docs/RESULTS.md)."""
 
 from __future__ import annotations
 
+import os
 import shlex
 from pathlib import Path
+
+from armpose.cli._input import check_number, check_output_path, json_model
+from armpose.errors import InvalidInputError
 
 
 def register(sub) -> None:
@@ -30,10 +34,44 @@ def register(sub) -> None:
         q.set_defaults(run=run)
 
 
+def _sigmas(text: str) -> tuple[float, ...]:
+    """``--sigmas``: comma-separated noise levels [px], each finite and >= 0."""
+    try:
+        sigmas = tuple(float(s) for s in text.split(","))
+    except ValueError:
+        raise InvalidInputError("--sigmas", f"must be comma-separated numbers, got {text!r}") from None
+    for s in sigmas:
+        check_number(s, "--sigmas", 0, 1e4)
+    return sigmas
+
+
+def _check(args) -> tuple[float, ...] | None:
+    for flag in ("postures", "trials", "sequences", "frames"):
+        value = getattr(args, flag, None)
+        if value is not None and not 1 <= value <= 10_000_000:
+            raise InvalidInputError(f"--{flag}", f"must be in 1..10000000, got {value}")
+    if not 0 <= args.seed < 2**32:
+        raise InvalidInputError("--seed", f"must be in 0..2^32-1, got {args.seed}")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise InvalidInputError("--out", f"{args.out} is a file, not a folder")
+    try:  # now, rather than after a study of minutes
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InvalidInputError("--out", f"cannot create {args.out}: {exc.strerror or exc}") from None
+    if not os.access(out, os.W_OK):
+        raise InvalidInputError("--out", f"{args.out} is not writable")
+    if getattr(args, "page", None):
+        check_output_path(args.page, "--page")
+    return _sigmas(args.sigmas) if getattr(args, "sigmas", None) is not None else None
+
+
 def run(args) -> int:
     from armpose.evaluation import compare, report, robustness
     from armpose.model.spec import load_model
 
+    sigmas = _check(args)
+    json_model(args.model)
     spec = load_model(args.model)
     out = Path(args.out)
     progress = not args.no_progress
@@ -44,7 +82,6 @@ def run(args) -> int:
             print(f"wrote {path}")
         print(robustness.markdown(rob))
     if args.study in ("compare", "all"):
-        sigmas = tuple(float(s) for s in args.sigmas.split(","))
         cmp = compare.run_compare(spec, args.sequences, args.frames, sigmas, seed=args.seed, progress=progress)
         for path in report.write_compare(cmp, out):
             print(f"wrote {path}")

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from armpose.camera import Camera
+from armpose.cli._input import check_number, read_json
 from armpose.errors import InvalidInputError
 from armpose.keypoints import FORMATS, frames_from_files
 
@@ -32,7 +33,25 @@ def register(sub) -> None:
     p.set_defaults(run=run)
 
 
+def _check_flags(args) -> None:
+    """Refuse impossible numbers before reading anything."""
+    if args.person < 0:
+        raise InvalidInputError("--person", f"must be >= 0 (people are counted from 0), got {args.person}")
+    if args.camera:
+        for name, value in zip(("FX", "FY", "CX", "CY"), args.camera):
+            check_number(value, f"--camera {name}", 0 if name in ("FX", "FY") else None, 1e7,
+                         low_open=name in ("FX", "FY"))
+    check_number(args.shoulder_depth_m, "--shoulder-depth-m", 0, 1e4, low_open=True)
+    check_number(args.fps, "--fps", 0, 1e6, low_open=True)
+    check_number(args.upper_arm_m, "--upper-arm-m", 0, 1e3, low_open=True)
+    check_number(args.forearm_m, "--forearm-m", 0, 1e3, low_open=True)
+    check_number(args.sigma_px, "--sigma-px", 0, 1e4)
+    if args.image_size and not all(0 < v <= 1_000_000 for v in args.image_size):
+        raise InvalidInputError("--image-size", f"W and H must be in 1..1000000 px, got {args.image_size}")
+
+
 def run(args) -> int:
+    _check_flags(args)
     paths: list[Path] = []
     for name in args.inputs:
         path = Path(name)
@@ -44,6 +63,8 @@ def run(args) -> int:
             raise InvalidInputError("inputs", f"{name}: no such file or folder")
     if not paths:
         raise InvalidInputError("inputs", "no JSON file found")
+    for path in paths:  # refuse what the readers cannot name (non-UTF-8, deep, huge numbers) up front
+        read_json(str(path), field=str(path))
     frames, missing = frames_from_files(paths, args.format, args.side, args.person, args.fps,
                                         tuple(args.image_size) if args.image_size else None)
     if not frames:

@@ -6,6 +6,7 @@ import json
 import math
 import sys
 
+from armpose.cli._input import check_number, json_model
 from armpose.model.spec import load_model
 from armpose.model.urdf import generate_urdf
 
@@ -41,6 +42,9 @@ def model_description(spec) -> dict:
 
 
 def run(args) -> int:
+    check_number(args.upper_arm_m, "--upper-arm-m", 0, 10, low_open=True)
+    check_number(args.forearm_m, "--forearm-m", 0, 10, low_open=True)
+    json_model(args.model)
     spec = load_model(args.model)
     if args.what == "urdf":
         sys.stdout.write(generate_urdf(spec, args.upper_arm_m, args.forearm_m, args.side))

@@ -79,6 +79,7 @@ def register(sub) -> None:
 
 def _check(args) -> None:
     """Refuse impossible settings before anything starts (one line, exit 2)."""
+    from armpose.cli._input import json_model
     from armpose.service.security import is_loopback
 
     if isinstance(args.insecure, str):
@@ -93,6 +94,7 @@ def _check(args) -> None:
         raise InvalidInputError("--grace-s", f"must be in 0..3600 s, got {args.grace_s}")
     if args.log_level.upper() not in LOG_LEVELS:
         raise InvalidInputError("--log-level", f"must be one of {', '.join(LOG_LEVELS)}, got {args.log_level!r}")
+    json_model(args.model)
     if not args.tls_cert and not args.insecure and not is_loopback(args.host):
         raise InvalidInputError("--host", f"refusing plaintext on non-loopback address {args.host!r}: "
                                           "give --tls-cert and --tls-key, or --insecure")

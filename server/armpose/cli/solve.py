@@ -7,7 +7,8 @@ import sys
 
 from armpose.api import ArmPose
 from armpose.errors import InvalidInputError
-from armpose.io_json import frame_to_dict, loads_request
+from armpose.cli._input import json_model, read_json
+from armpose.io_json import frame_to_dict, parse_request
 
 
 def register(sub) -> None:
@@ -21,15 +22,10 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    if args.input == "-":
-        text = sys.stdin.read()
-    else:
-        try:
-            with open(args.input, encoding="utf-8") as fh:
-                text = fh.read()
-        except OSError as exc:
-            raise InvalidInputError("input", f"cannot read {args.input}: {exc.strerror}") from exc
-    request = loads_request(text)
+    if not 0 <= args.indent <= 16:
+        raise InvalidInputError("--indent", f"must be in 0..16, got {args.indent}")
+    json_model(args.model)
+    request = parse_request(read_json(args.input))
     solver = ArmPose(args.model)
     frames = solver.solve_strict(request) if args.strict else solver.solve(request)
     out = []

@@ -61,8 +61,12 @@ std::vector<FieldViolation> ParseFieldViolations(const std::string& status_detai
 struct ClientOptions {
   // Per-call deadline; zero = none.
   std::chrono::milliseconds timeout{std::chrono::seconds(30)};
-  // Channel credentials; null = insecure (plain TCP, e.g. 127.0.0.1).
+  // Channel credentials; null = insecure (plain TCP, e.g. 127.0.0.1). For TLS and
+  // mutual TLS: armpose::TlsCredentials (armpose/credentials.h).
   std::shared_ptr<grpc::ChannelCredentials> credentials;
+  // Bearer token sent as "authorization: Bearer <token>" on every call (servers run with
+  // --token-file); empty = none. Over plaintext it travels in the clear: use TLS.
+  std::string token;
   // Largest message accepted from the server [bytes] (large SolveBatch answers).
   int max_receive_message_bytes = 64 * 1024 * 1024;
 };
