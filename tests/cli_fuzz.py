@@ -91,6 +91,10 @@ def _patched_long_work():
             setattr(m, n, f)
 
 
+def _no_constant(name: str):
+    raise ValueError(f"{name} in the answer")
+
+
 def verdict(outcome: Outcome) -> str | None:
     """None when the outcome keeps the CLI contract, else what is wrong."""
     if outcome.crash is not None:
@@ -101,6 +105,11 @@ def verdict(outcome: Outcome) -> str | None:
         return "traceback on stderr"
     if ": error: internal:" in outcome.stderr:  # the last-resort boundary: a bug, not a message
         return "internal error: " + outcome.stderr.strip()[:200]
+    if outcome.code in (0, 1) and outcome.stdout.lstrip().startswith(("{", "[")):
+        try:  # an answer never holds NaN or inf (json.dump would write them as bare tokens)
+            json.loads(outcome.stdout, parse_constant=_no_constant)
+        except ValueError as exc:
+            return f"answer is not strict JSON: {exc}"
     if outcome.code == 2:
         lines = outcome.stderr.splitlines()
         if len(lines) != 1 or not outcome.stderr.endswith("\n"):
@@ -202,7 +211,8 @@ if __name__ == "__main__":  # a longer run: python tests/cli_fuzz.py [cases] [se
             problem = verdict(outcome)
             crashes += outcome.crash is not None
             if problem:
-                bad.setdefault(problem[:160], (argv, stdin[:120]))
+                files = [Path(a).read_bytes()[:300] for a in argv if a.startswith(str(paths["work"])) and Path(a).is_file()]
+                bad.setdefault(problem[:160], (argv, stdin[:300] or b"; ".join(files)))
         print(f"{len(seen)} distinct cases in {time.monotonic() - t0:.0f} s; {crashes} crashes; "
               f"{len(bad)} distinct problems", file=sys.__stdout__)
         for problem, (argv, stdin) in sorted(bad.items()):

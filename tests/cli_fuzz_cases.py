@@ -213,8 +213,9 @@ def eval_demo_case(rng, paths, tmp):
             argv += [flag, rng.choice(INTS)]
     if study in ("compare", "all") and rng.random() < 0.5:
         argv += ["--sigmas", rng.choice(["0,1,2", "a,b", "", "1,,2", "nan", "-1,2", "1e400", "0"])]
-    if rng.random() < 0.2:
-        argv += ["--out", str(paths[rng.choice(["unwritable", "solve", "no_parent"])])]
+    if rng.random() < 0.2:  # (a fresh folder: eval creates --out)
+        argv += ["--out", rng.choice([str(paths["unwritable"]), str(paths["solve"]),
+                                      str(tmp / f"out_{rng.randrange(1 << 30)}" / "new")])]
     if rng.random() < 0.2:
         argv += _model_flag(rng, paths)
     return argv, b""

@@ -140,17 +140,24 @@ class Camera:
         except (cv2.error, SystemError) as exc:
             raise CalibrationFileError(p, "<file>", f"not an OpenCV FileStorage file ({_first_line(exc)})") from None
         try:
-            if not fs.isOpened():
-                raise CalibrationFileError(p, "<file>", "OpenCV FileStorage cannot open it")
-            k = fs.getNode("camera_matrix").mat()
-            if k is None or k.shape != (3, 3):
-                raise CalibrationFileError(p, "camera_matrix", "missing or not a 3x3 matrix")
-            dist_node = fs.getNode("distortion_coefficients")
-            dist = dist_node.mat() if not dist_node.empty() else None
-            width = fs.getNode("image_width").real() if not fs.getNode("image_width").empty() else 0
-            height = fs.getNode("image_height").real() if not fs.getNode("image_height").empty() else 0
+            return cls._from_storage(fs, p)
+        except cv2.error as exc:  # e.g. a node that is not the expected map or matrix
+            raise CalibrationFileError(p, "<file>", f"unexpected layout ({_first_line(exc)})") from None
         finally:
             fs.release()
+
+    @classmethod
+    def _from_storage(cls, fs, p: str) -> "Camera":
+        """The camera of an opened ``cv2.FileStorage`` (``p``: its path, for errors)."""
+        if not fs.isOpened():
+            raise CalibrationFileError(p, "<file>", "OpenCV FileStorage cannot open it")
+        k = fs.getNode("camera_matrix").mat()
+        if k is None or k.shape != (3, 3):
+            raise CalibrationFileError(p, "camera_matrix", "missing or not a 3x3 matrix")
+        dist_node = fs.getNode("distortion_coefficients")
+        dist = dist_node.mat() if not dist_node.empty() else None
+        width = fs.getNode("image_width").real() if not fs.getNode("image_width").empty() else 0
+        height = fs.getNode("image_height").real() if not fs.getNode("image_height").empty() else 0
         coefficients = tuple(np.asarray(dist, dtype=float).ravel()) if dist is not None else ()
         try:
             return cls(fx=float(k[0, 0]), fy=float(k[1, 1]), cx=float(k[0, 2]), cy=float(k[1, 2]),

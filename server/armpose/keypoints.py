@@ -98,12 +98,17 @@ def _people(doc: Any, fmt: str, source: str, image_size_px) -> list[tuple[np.nda
         for k, p in enumerate(people):
             if not isinstance(p, dict) or "keypoints" not in p:
                 raise InvalidInputError(f"{source}: [{k}].keypoints", "missing")
-            raw = np.asarray(p["keypoints"], dtype=float)
+            raw = _floats(p["keypoints"], f"{source}: [{k}].keypoints", flat=False)
+            if raw.ndim not in (1, 2) or (raw.ndim == 2 and raw.shape[1] not in (2, 3)):
+                raise InvalidInputError(f"{source}: [{k}].keypoints", "must be [[x, y(, score)], ...] or [x, y, v, ...]")
             if raw.ndim == 1:
                 if raw.size % 3:
                     raise InvalidInputError(f"{source}: [{k}].keypoints", "a flat list must be [x, y, v, ...]")
                 raw = raw.reshape(-1, 3)
-            scores = np.asarray(p.get("keypoint_scores", raw[:, 2] if raw.shape[1] > 2 else np.ones(len(raw))), float)
+            scores = _floats(p.get("keypoint_scores", raw[:, 2] if raw.shape[1] > 2 else np.ones(len(raw))),
+                             f"{source}: [{k}].keypoint_scores")
+            if scores.shape != (len(raw),):
+                raise InvalidInputError(f"{source}: [{k}].keypoint_scores", f"needs one score per keypoint ({len(raw)})")
             out.append((raw[:, :2], scores))
         return out
     # mediapipe
@@ -119,20 +124,21 @@ def _people(doc: Any, fmt: str, source: str, image_size_px) -> list[tuple[np.nda
     for k, lm in enumerate(people):
         if not isinstance(lm, list) or not all(isinstance(m, dict) and "x" in m and "y" in m for m in lm):
             raise InvalidInputError(f"{source}: landmarks[{k}]", "needs a list of {x, y[, visibility]} objects")
-        xy = np.array([[m["x"] * width, m["y"] * height] for m in lm], dtype=float)
-        vis = np.array([m.get("visibility", 1.0) for m in lm], dtype=float)
+        field = f"{source}: landmarks[{k}]"
+        xy = _floats([[m["x"], m["y"]] for m in lm], field, flat=False) * np.array([width, height], float)
+        vis = _floats([m.get("visibility", 1.0) for m in lm], f"{field}.visibility")
         out.append((xy, vis))
     return out
 
 
-def _floats(value: Any, field: str) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float).ravel()
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(field, f"must be numbers: {exc}") from exc
+def _floats(value: Any, field: str, flat: bool = True) -> np.ndarray:
     if value is None:
         raise InvalidInputError(field, "missing")
-    return arr
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInputError(field, "must be numbers in a regular (not ragged) list") from None
+    return arr.ravel() if flat else arr
 
 
 def frames_from_files(paths: list[Path], fmt: str, side: str = "right", person: int = 0, fps: float = 30.0,

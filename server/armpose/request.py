@@ -153,6 +153,7 @@ def _matrix(value, name: str) -> np.ndarray:
         raise InvalidInputError(name, f"must be a 3x3 rotation (9 numbers, row-major): {exc}") from exc
     if not np.all(np.isfinite(arr)):
         raise InvalidInputError(name, "must be finite")
-    if np.abs(arr.T @ arr - np.eye(3)).max() > 1e-6 or np.linalg.det(arr) < 0:
+    # entries beyond ±1 are no rotation (and checking them first avoids overflow in RᵀR)
+    if np.abs(arr).max() > 1 + 1e-6 or np.abs(arr.T @ arr - np.eye(3)).max() > 1e-6 or np.linalg.det(arr) < 0:
         raise InvalidInputError(name, "must be a proper rotation matrix (RᵀR = I, det = +1)")
     return arr

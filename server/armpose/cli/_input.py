@@ -23,6 +23,7 @@ def read_text(path: str, field: str = "input") -> str:
     """The UTF-8 text of ``path`` (``-``: stdin); refuses missing files, folders,
     unreadable or non-UTF-8 files and empty input."""
     where = "stdin" if path == "-" else path
+    check_path(path, field)
     try:
         if path == "-":
             text = sys.stdin.read()
@@ -73,17 +74,20 @@ def read_json(path: str, field: str = "input") -> Any:
 def _check_tree(doc: Any, field: str) -> None:
     """Refuse non-finite numbers and deep nesting, naming the JSON path (iterative, so
     that the check itself cannot overflow the stack)."""
-    stack: list[tuple[Any, str, int]] = [(doc, "", 0)]
+    # (value, its path, depth, the path of the nearest enclosing object key)
+    stack: list[tuple[Any, str, int, str]] = [(doc, "", 0, "")]
     while stack:
-        value, path, depth = stack.pop()
-        if depth > MAX_DEPTH:
-            raise InvalidInputError(path or field, f"nested deeper than {MAX_DEPTH} levels")
+        value, path, depth, key_path = stack.pop()
+        if depth > MAX_DEPTH:  # name the key that holds the deep part, not 64 "[0]"
+            raise InvalidInputError(key_path or field, f"nested deeper than {MAX_DEPTH} levels")
         if isinstance(value, float) and not math.isfinite(value):
             raise InvalidInputError(path or field, "number beyond the float range")
         if isinstance(value, dict):
-            stack += [(v, f"{path}.{k}" if path else str(k), depth + 1) for k, v in value.items()]
+            for k, v in value.items():
+                p = f"{path}.{k}" if path else str(k)
+                stack.append((v, p, depth + 1, p))
         elif isinstance(value, list):
-            stack += [(v, f"{path}[{i}]" if path else f"[{i}]", depth + 1) for i, v in enumerate(value)]
+            stack += [(v, f"{path}[{i}]" if path else f"[{i}]", depth + 1, key_path) for i, v in enumerate(value)]
 
 
 def require_object(doc: Any, field: str = "input") -> dict:
@@ -107,11 +111,18 @@ def check_number(value: float | None, flag: str, low: float | None = None, high:
         raise InvalidInputError(flag, f"must be <= {high:g}, got {value!r}")
 
 
+def check_path(path: str, flag: str) -> None:
+    """Refuse a file name the OS cannot take (empty, or with a NUL byte)."""
+    if not path or "\x00" in path:
+        raise InvalidInputError(flag, f"{path!r} is not a valid file name")
+
+
 def check_output_path(path: str | None, flag: str) -> None:
     """Refuse an output file that cannot be written: a folder, a missing or read-only
     parent folder."""
     if path is None:
         return
+    check_path(path, flag)
     p = Path(path)
     if p.is_dir():
         raise InvalidInputError(flag, f"{path} is a folder, not a file")

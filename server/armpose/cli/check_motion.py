@@ -20,6 +20,8 @@ from __future__ import annotations
 import json
 import sys
 
+import numpy as np
+
 from armpose.cli._input import check_output_path, json_array, json_model, json_number, read_json, require_object
 from armpose.errors import InvalidInputError
 from armpose.model.spec import load_model
@@ -68,9 +70,21 @@ def run(args) -> int:
     return 1 if (args.fail_on_violation and report.violations) else 0
 
 
+# Physical ranges of the inputs (beyond them differences overflow into inf/NaN answers).
+RANGES = {"timestamps_s": 1e9, "q_rad": 1e3, "elbow_in_torso_m": 1e3, "wrist_in_torso_m": 1e3,
+          "singular_threshold": 1e3, "upper_arm_m": 1e3, "forearm_m": 1e3}
+
+
+def _in_range(key: str, value):
+    bad = np.flatnonzero(np.abs(np.atleast_1d(value)).reshape(-1) > RANGES[key])
+    if bad.size:
+        raise InvalidInputError(key, f"values must be within ±{RANGES[key]:g} (element {int(bad[0])})")
+    return value
+
+
 def _check(args, doc):
-    arrays = {key: json_array(doc[key], key) for key in KEYS[:4] if doc.get(key) is not None}
-    numbers = {key: json_number(doc[key], key) for key in KEYS[5:] if doc.get(key) is not None}
+    arrays = {key: _in_range(key, json_array(doc[key], key)) for key in KEYS[:4] if doc.get(key) is not None}
+    numbers = {key: _in_range(key, json_number(doc[key], key)) for key in KEYS[5:] if doc.get(key) is not None}
     window = doc.get("smoothing_window", 0)
     if isinstance(window, bool) or not isinstance(window, int) or not 0 <= window < 2**31:
         raise InvalidInputError("smoothing_window", f"must be an integer in 0..2^31-1, got {json.dumps(window)[:40]}")

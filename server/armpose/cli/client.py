@@ -12,7 +12,7 @@ import sys
 
 import numpy as np
 
-from armpose.cli._input import check_number, read_json, require_object
+from armpose.cli._input import check_number, read_json, read_text, require_object
 from armpose.cli.client_input import batch_kwargs, motion_kwargs, solve_kwargs
 from armpose.errors import InvalidInputError
 
@@ -62,10 +62,16 @@ def _security(args):
 
     if bool(args.tls_cert) != bool(args.tls_key):
         raise InvalidInputError("--tls-key" if args.tls_cert else "--tls-cert", "a client certificate needs its key")
-    for flag, path in (("--tls-ca", args.tls_ca), ("--tls-cert", args.tls_cert), ("--tls-key", args.tls_key),
-                       ("--token-file", args.token_file)):
-        if path is not None and not os.path.isfile(path):
+    for flag, path, marker in (("--tls-ca", args.tls_ca, "-----BEGIN CERTIFICATE"),
+                               ("--tls-cert", args.tls_cert, "-----BEGIN CERTIFICATE"),
+                               ("--tls-key", args.tls_key, "PRIVATE KEY-----"), ("--token-file", args.token_file, "")):
+        if path is None:
+            continue
+        if not os.path.isfile(path):
             raise InvalidInputError(flag, f"{path}: no such file")
+        # checked here: gRPC's own complaint about a bad PEM is several log lines on stderr
+        if marker not in read_text(path, flag):
+            raise InvalidInputError(flag, f"{path} holds no PEM '{marker.strip('-')}' block")
     try:
         tls = args.tls or args.tls_ca or args.tls_cert
         credentials = tls_credentials(args.tls_ca, args.tls_cert, args.tls_key) if tls else None

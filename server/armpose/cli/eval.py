@@ -7,7 +7,7 @@ import os
 import shlex
 from pathlib import Path
 
-from armpose.cli._input import check_number, check_output_path, json_model
+from armpose.cli._input import check_number, check_output_path, check_path, json_model
 from armpose.errors import InvalidInputError
 
 
@@ -52,6 +52,7 @@ def _check(args) -> tuple[float, ...] | None:
             raise InvalidInputError(f"--{flag}", f"must be in 1..10000000, got {value}")
     if not 0 <= args.seed < 2**32:
         raise InvalidInputError("--seed", f"must be in 0..2^32-1, got {args.seed}")
+    check_path(args.out, "--out")
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise InvalidInputError("--out", f"{args.out} is a file, not a folder")

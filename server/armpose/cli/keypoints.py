@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from armpose.camera import Camera
-from armpose.cli._input import check_number, read_json
+from armpose.cli._input import check_number, check_path, read_json, read_text
 from armpose.errors import InvalidInputError
 from armpose.keypoints import FORMATS, frames_from_files
 
@@ -54,6 +54,7 @@ def run(args) -> int:
     _check_flags(args)
     paths: list[Path] = []
     for name in args.inputs:
+        check_path(name, "inputs")
         path = Path(name)
         if path.is_dir():
             paths += sorted(path.glob("*.json"))
@@ -78,6 +79,7 @@ def run(args) -> int:
             frame["shoulder"]["depth_m"] = args.shoulder_depth_m
     request = {"side": args.side, "frames": frames}
     if args.camera_file:
+        read_text(args.camera_file, "--camera-file")  # a missing, empty or non-text file, named
         request["camera_file"] = str(Path(args.camera_file).resolve())
         Camera.load(args.camera_file)  # fail now, naming the file, rather than at solve time
     else:

@@ -46,6 +46,8 @@ MAX_TOKEN_FILE_BYTES = 1 << 20  # a token file is a short list; refuse to read a
 
 def _read(path: str | Path, flag: str, limit: int | None = None) -> bytes:
     """The bytes of ``path``; a missing/unreadable file or a directory names ``flag``."""
+    if not str(path) or "\x00" in str(path):
+        raise InvalidInputError(flag, f"{str(path)!r} is not a valid file name")
     p = Path(path)
     if p.is_dir():
         raise InvalidInputError(flag, f"{path} is a directory, not a file")
