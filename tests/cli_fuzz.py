@@ -122,10 +122,10 @@ def verdict(outcome: Outcome) -> str | None:
 # --- seeds: one valid input per command (mutated by the fuzzer) -----------------------
 
 SOLVE_SEED = {
-    "camera": {"fx": 1400, "fy": 1400, "cx": 960, "cy": 540, "skew": 0,
-               "distortion": [-0.1, 0.02, 0.0, 0.0, 0.0], "width": 1920, "height": 1080},
+    "camera": {"fx_px": 1400, "fy_px": 1400, "cx_px": 960, "cy_px": 540, "skew_px": 0,
+               "distortion": [-0.1, 0.02, 0.0, 0.0, 0.0], "width_px": 1920, "height_px": 1080},
     "side": "right", "upper_arm_m": 0.30, "forearm_m": 0.27,
-    "torso_rotation": [[-1, 0, 0], [0, -1, 0], [0, 0, 1]],
+    "R_camera_body": [[-1, 0, 0], [0, -1, 0], [0, 0, 1]],
     "options": {"pixel_sigma_px": 2.0},
     "frames": [
         {"elbow_px": [900, 700], "wrist_px": [880, 860], "elbow_confidence": 0.9, "wrist_confidence": 0.8,

@@ -61,7 +61,7 @@ def mutate_doc(rng: random.Random, seed) -> object:
                 del parent[key]
             else:
                 parent.insert(key, copy.deepcopy(parent[key]))
-        elif isinstance(parent[key], (int, float)) and not isinstance(parent[key], bool):
+        elif isinstance(parent[key], (int, float)) and not isinstance(parent[key], bool) and abs(parent[key]) < 1e300:
             parent[key] = rng.choice([parent[key] * 1e300, -parent[key], parent[key] + 0.5, str(parent[key])])
     return doc
 

@@ -213,9 +213,11 @@ def is_loopback(host: str) -> bool:
 
 
 def server_security(tls_cert: str | None = None, tls_key: str | None = None, tls_client_ca: str | None = None,
-                    token_file: str | None = None, aio: bool = False
+                    token_file: str | None = None, aio: bool = True
                     ) -> tuple[grpc.ServerCredentials | None, list]:
-    """Credentials and interceptors for ``create_server`` from the ``armpose serve`` options.
+    """Credentials and interceptors for ``create_server`` from the ``armpose serve`` options
+    (``aio``: interceptors for ``grpc.aio.server``, as ``create_server`` builds; False: for
+    ``grpc.server``).
 
     Returns:
         ``(server_credentials or None, [token interceptor] or [])``.
