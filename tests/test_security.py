@@ -307,3 +307,35 @@ def serve_parser_args(argv):
     from armpose.cli import build_parser
 
     return build_parser().parse_args(argv)
+
+
+def test_serve_process_tls_token(pki):
+    """`armpose serve` itself with the TLS and token flags (the flags -> create_server path)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    env = dict(os.environ, ARMPOSE_TOKEN_FILE=str(pki["tokens"]))  # a variable, like every flag
+    proc = subprocess.Popen([sys.executable, "-m", "armpose.cli", "serve", "--port", "0", "--grace-s", "1",
+                             "--drain-s", "0", "--tls-cert", str(pki["server_cert"]), "--tls-key",
+                             str(pki["server_key"]), "--tls-client-ca", str(pki["ca"])],
+                            env=env, stderr=subprocess.PIPE, text=True)
+    try:
+        lines = []
+        while not (match := re.search(r"listening on [\d.]+:(\d+) \((.*)\)", line := proc.stderr.readline())):
+            assert line and len(lines) < 20, lines
+            lines.append(line)
+        assert match.group(2) == "mutual TLS, bearer tokens required"
+        port = int(match.group(1))
+        with _client(port, pki, token=TOKEN, cert=True) as c:
+            assert c.forward_kinematics(Q)[0].shape == (3,)
+        with _client(port, pki, token=None, cert=True) as c:
+            with pytest.raises(ArmPoseRpcError) as info:
+                c.forward_kinematics(Q)
+            assert info.value.code == grpc.StatusCode.UNAUTHENTICATED
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(15) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
