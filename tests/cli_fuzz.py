@@ -200,7 +200,7 @@ if __name__ == "__main__":  # a longer run: python tests/cli_fuzz.py [cases] [se
     rng = random.Random(int(sys.argv[2]) if len(sys.argv) > 2 else 0)
     with tempfile.TemporaryDirectory() as tmp:
         paths = write_inputs(Path(tmp))
-        seen, bad, crashes, t0 = set(), {}, 0, time.monotonic()
+        seen, bad, crashes, internal, refused, t0 = set(), {}, 0, 0, 0, time.monotonic()
         for i in range(n):
             argv, stdin = random_case(rng, paths)
             key = (tuple(argv), stdin)
@@ -209,11 +209,14 @@ if __name__ == "__main__":  # a longer run: python tests/cli_fuzz.py [cases] [se
             seen.add(key)
             outcome = run_cli(argv, stdin)
             problem = verdict(outcome)
-            crashes += outcome.crash is not None
+            crashes += outcome.crash is not None or "Traceback" in outcome.stderr
+            internal += ": error: internal:" in outcome.stderr
+            refused += outcome.code == 2
             if problem:
                 files = [Path(a).read_bytes()[:300] for a in argv if a.startswith(str(paths["work"])) and Path(a).is_file()]
                 bad.setdefault(problem[:160], (argv, stdin[:300] or b"; ".join(files)))
-        print(f"{len(seen)} distinct cases in {time.monotonic() - t0:.0f} s; {crashes} crashes; "
+        print(f"{len(seen)} distinct cases in {time.monotonic() - t0:.0f} s: {refused} refused (exit 2), "
+              f"{crashes} stack traces, {internal} caught by the last-resort boundary; "
               f"{len(bad)} distinct problems", file=sys.__stdout__)
         for problem, (argv, stdin) in sorted(bad.items()):
             print(f"- {problem}\n    argv={argv} stdin={stdin!r}", file=sys.__stdout__)

@@ -99,23 +99,24 @@ TEST(Tls, PlaintextClientRefused) {
   EXPECT_EQ(GetModelCode(client), grpc::StatusCode::UNAVAILABLE);
 }
 
-TEST(MutualTls, CertificateAndTokenServed) {
+TEST(MutualTls, CertificateAndTokenNeeded) {
   ARMPOSE_REQUIRE_ENV("ARMPOSE_MTLS_SERVER");
-  auto client = MakeClient(Env("ARMPOSE_MTLS_SERVER"), Env("ARMPOSE_TOKEN"), true);
-  EXPECT_EQ(GetModelCode(client), grpc::StatusCode::OK);
-}
-
-TEST(MutualTls, CertificateWithoutTokenUnauthenticated) {
-  ARMPOSE_REQUIRE_ENV("ARMPOSE_MTLS_SERVER");
-  auto client = MakeClient(Env("ARMPOSE_MTLS_SERVER"), "", true);
-  EXPECT_EQ(GetModelCode(client), grpc::StatusCode::UNAUTHENTICATED);
-}
-
-TEST(MutualTls, NoCertificateRefusedAtHandshake) {
-  // The TLS handshake fails before any call exists: gRPC reports UNAVAILABLE.
-  ARMPOSE_REQUIRE_ENV("ARMPOSE_MTLS_SERVER");
-  auto client = MakeClient(Env("ARMPOSE_MTLS_SERVER"), Env("ARMPOSE_TOKEN"), false);
-  EXPECT_EQ(GetModelCode(client), grpc::StatusCode::UNAVAILABLE);
+  struct Case {
+    const char* name;
+    std::string token;
+    bool client_cert;
+    grpc::StatusCode want;
+  };
+  const Case cases[] = {
+      {"certificate + token", Env("ARMPOSE_TOKEN"), true, grpc::StatusCode::OK},
+      {"certificate, no token", "", true, grpc::StatusCode::UNAUTHENTICATED},
+      // The TLS handshake fails before any call exists: gRPC reports UNAVAILABLE.
+      {"no certificate", Env("ARMPOSE_TOKEN"), false, grpc::StatusCode::UNAVAILABLE},
+  };
+  for (const Case& c : cases) {
+    auto client = MakeClient(Env("ARMPOSE_MTLS_SERVER"), c.token, c.client_cert);
+    EXPECT_EQ(GetModelCode(client), c.want) << c.name;
+  }
 }
 
 TEST(Credentials, BadFilesThrow) {
