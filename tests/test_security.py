@@ -238,6 +238,41 @@ def test_aio_interceptor():
     assert r["health"] == health_pb2.HealthCheckResponse.SERVING
 
 
+def test_sync_interceptor():
+    """The same check for a plain ``grpc.server`` (thread pool)."""
+    from concurrent import futures
+
+    from grpc_health.v1 import health
+
+    digests = security.parse_tokens(TOKEN)
+    handler = grpc.method_handlers_generic_handler("t.Echo", {
+        "Unary": grpc.unary_unary_rpc_method_handler(lambda request, context: b"pong:" + request),
+        "Bidi": grpc.stream_stream_rpc_method_handler(lambda requests, context: (r for r in requests))})
+    server = grpc.server(futures.ThreadPoolExecutor(2), interceptors=[security.TokenAuthInterceptor(digests)])
+    server.add_generic_rpc_handlers((handler,))
+    health_pb2_grpc.add_HealthServicer_to_server(health.HealthServicer(), server)
+    port = server.add_insecure_port("127.0.0.1:0")
+    server.start()
+    try:
+        with grpc.insecure_channel(f"127.0.0.1:{port}") as ch:
+            good = (("authorization", f"Bearer {TOKEN}"),)
+            assert ch.unary_unary("/t.Echo/Unary")(b"x", metadata=good, timeout=5) == b"pong:x"
+            assert list(ch.stream_stream("/t.Echo/Bidi")(iter([b"a", b"b"]), metadata=good, timeout=5)) == [b"a", b"b"]
+            for call in (lambda: ch.unary_unary("/t.Echo/Unary")(b"x", timeout=5),
+                         lambda: list(ch.stream_stream("/t.Echo/Bidi")(iter([b"a"]), timeout=5)),
+                         lambda: ch.unary_unary("/t.Nothing/Here")(b"x", timeout=5)):  # no method list for strangers
+                with pytest.raises(grpc.RpcError) as info:
+                    call()
+                assert info.value.code() == grpc.StatusCode.UNAUTHENTICATED
+            with pytest.raises(grpc.RpcError) as info:  # with a token, an unknown method is just unknown
+                ch.unary_unary("/t.Nothing/Here")(b"x", metadata=good, timeout=5)
+            assert info.value.code() == grpc.StatusCode.UNIMPLEMENTED
+            status = health_pb2_grpc.HealthStub(ch).Check(health_pb2.HealthCheckRequest(), timeout=5).status
+            assert status == health_pb2.HealthCheckResponse.SERVING
+    finally:
+        server.stop(0)
+
+
 # --- the command lines ------------------------------------------------------------------
 
 def _cli(argv):
