@@ -44,7 +44,7 @@ def run_cli(argv: list[str], stdin: bytes = b"") -> Outcome:
     fake_in = io.TextIOWrapper(io.BytesIO(stdin), encoding="utf-8")  # strict, like a real stdin
     crash = None
     with _patched_long_work(), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
-            _stdin(fake_in), warnings.catch_warnings():
+            _stdin(fake_in), warnings.catch_warnings(), _native_stderr() as native:
         warnings.simplefilter("default")  # a warning printed to stderr is a second line: let it show
         try:
             code = main(argv)
@@ -55,7 +55,28 @@ def run_cli(argv: list[str], stdin: bytes = b"") -> Outcome:
         except BaseException:  # noqa: BLE001 - a crash is what we are looking for
             crash = traceback.format_exc()
             code = "crash"
-    return Outcome(code, out.getvalue(), err.getvalue(), crash)
+    # what C code (gRPC, OpenCV) wrote to file descriptor 2 is stderr too
+    return Outcome(code, out.getvalue(), err.getvalue() + native.read(), crash)
+
+
+@contextlib.contextmanager
+def _native_stderr():
+    """Capture file descriptor 2 (C libraries' logs) into a temporary file."""
+    import os
+    import tempfile
+
+    with tempfile.TemporaryFile() as tmp:
+        saved = os.dup(2)
+        os.dup2(tmp.fileno(), 2)
+        result = io.StringIO()
+        try:
+            yield result
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            result.write(tmp.read().decode("utf-8", "replace"))
+            result.seek(0)
 
 
 @contextlib.contextmanager

@@ -228,8 +228,69 @@ def random_argv_case(rng, paths, tmp):
     return [rng.choice(tokens) for _ in range(rng.randint(0, 5))], b""
 
 
+# Commands the generic generator leaves alone: long-running when their arguments are good
+# (they have their own generators above, with the long work replaced by a stop).
+LONG_RUNNING = {"serve", "demo", "eval", "corpus"}
+_PARSERS: list = []
+
+
+def _subcommands():
+    """(name, parser) of every registered subcommand, nested ones as "client solve"."""
+    import argparse
+
+    from armpose.cli import build_parser
+
+    if not _PARSERS:
+        stack = [("", build_parser())]
+        while stack:
+            prefix, parser = stack.pop()
+            subs = [a for a in parser._actions if isinstance(a, argparse._SubParsersAction)]
+            if not subs:
+                _PARSERS.append((prefix.strip(), parser))
+            for action in subs:
+                stack += [(f"{prefix} {name}", sub) for name, sub in action.choices.items()]
+    return [(n, p) for n, p in _PARSERS if n.split(" ")[0] not in LONG_RUNNING]
+
+
+def _value(rng, action, paths):
+    if action.choices:
+        return rng.choice(list(action.choices)) if rng.random() < 0.9 else "bogus"
+    if action.type is int:
+        return rng.choice(INTS)
+    if action.type is float:
+        return rng.choice(FLOATS)
+    return str(paths[rng.choice(["solve", "motion", "kp_coco17", "kp_openpose", "kp_mediapipe", "missing", "dir",
+                                 "empty_dir", "empty", "latin1", "nested", "huge_int", "garbage", "camera_bad",
+                                 "model_bad", "no_parent", "unwritable"])])
+
+
+def _values(rng, action, paths):
+    n = action.nargs
+    count = n if isinstance(n, int) else {None: 1, "?": rng.randint(0, 1), "+": rng.randint(1, 2),
+                                         "*": rng.randint(0, 2)}.get(n, 1)
+    return [_value(rng, action, paths) for _ in range(count)]
+
+
+def generic_case(rng, paths, tmp):
+    """Any registered subcommand (those of other modules too), its flags drawn from its
+    parser: choices, ints, floats, files; each flag present with probability 0.3."""
+    import argparse
+
+    name, parser = rng.choice(_subcommands())
+    argv = name.split(" ")
+    for action in parser._actions:
+        if isinstance(action, argparse._HelpAction):
+            continue
+        if not action.option_strings:
+            argv += _values(rng, action, paths)
+        elif rng.random() < 0.3:
+            flag = action.option_strings[-1]
+            argv += [flag] if action.nargs == 0 else [flag, *_values(rng, action, paths)]
+    return argv, b""
+
+
 GENERATORS = [(solve_case, 5), (check_motion_case, 4), (keypoints_case, 5), (model_case, 1), (serve_case, 2),
-              (client_case, 2), (eval_demo_case, 1), (random_argv_case, 1)]
+              (client_case, 2), (eval_demo_case, 1), (random_argv_case, 1), (generic_case, 3)]
 
 
 def random_case(rng: random.Random, paths: dict[str, Path]) -> tuple[list[str], bytes]:

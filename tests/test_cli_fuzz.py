@@ -125,6 +125,7 @@ KNOWN_BAD = [
     (["check-motion", "{motion}", "--plot", "{unwritable}"], b"", r"--plot: folder /proc/armpose-fuzz does not"),
     (["check-motion", "{motion}", "--plot", "{no_parent}"], b"", r"--plot: folder .*missing_dir does not exist"),
     (["check-motion", "{motion}", "--plot", "{dir}"], b"", r"--plot: .* is a folder"),
+    (["check-motion", "{motion}", "--plot", "{solve}"], b"", r"--plot: .*solve.json: the name must end in one of"),
     (["keypoints", "coco17", "{ragged}", "--camera", "1400", "1400", "960", "540", "--shoulder-depth-m", "2.5"], b"",
      r"ragged\.json.*keypoints"),
     (["keypoints", "coco17", "{kp_coco17}", "--camera", "1400", "1400", "960", "540", "--scale-free",

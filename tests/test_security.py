@@ -296,6 +296,9 @@ def test_client_cli_tls_and_token(mtls_server, pki):
     assert '"upper_arm_m"' in out
     code, out, err = _cli(base + ["model"])
     assert code == 2 and "UNAUTHENTICATED" in err and err.count("\n") == 1, err
+    wrong_key = base[:-1] + [str(pki["server_key"]), "model"]  # the server's key with the client's cert
+    code, out, err = _cli(wrong_key)
+    assert code == 2 and err.startswith("armpose: error: --tls-key: ") and err.count("\n") == 1, err
 
 
 @pytest.mark.parametrize("argv, flag", [
@@ -306,6 +309,8 @@ def test_client_cli_tls_and_token(mtls_server, pki):
     (["--tls-key", "{server_key}"], "--tls-cert"),
     (["--tls-client-ca", "{ca}"], "--tls-client-ca"),
     (["--tls-cert", "{server_cert}", "--tls-key", "{missing}"], "--tls-key"),
+    (["--tls-cert", "{server_cert}", "--tls-key", "{client_key}"], "--tls-key"),  # not the certificate's key
+    (["--tls-cert", "{server_cert}", "--tls-key", "{server_key}", "--tls-client-ca", "{bad_pem}"], "--tls-client-ca"),
     (["--token-file", "{missing}"], "--token-file"),
     (["--token-file", "{dir}"], "--token-file"),
     (["--port", "70000"], "--port"),
@@ -314,8 +319,10 @@ def test_client_cli_tls_and_token(mtls_server, pki):
     (["--log-level", "LOUD"], "--log-level"),
 ])
 def test_serve_refuses_bad_settings(pki, argv, flag):
+    bad_pem = pki["ca"].parent / "bad.pem"
+    bad_pem.write_text("-----BEGIN CERTIFICATE-----\nZ2FyYmFnZQ==\n-----END CERTIFICATE-----\n")
     names = {k: str(v) for k, v in pki.items()} | {"missing": str(pki["ca"]) + ".missing",
-                                                    "dir": str(pki["ca"].parent)}
+                                                    "dir": str(pki["ca"].parent), "bad_pem": str(bad_pem)}
     code, out, err = _cli(["serve", "--port", "0"] + [a.format(**names) for a in argv])
     assert code == 2, err
     assert err.count("\n") == 1 and flag in err, err

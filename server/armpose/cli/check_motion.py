@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -45,6 +46,13 @@ def run(args) -> int:
     if not 0 <= args.indent <= 16:
         raise InvalidInputError("--indent", f"must be in 0..16, got {args.indent}")
     check_output_path(args.plot, "--plot")  # before the work, not after it
+    if args.plot:
+        from matplotlib.backend_bases import FigureCanvasBase
+
+        kinds = FigureCanvasBase.get_supported_filetypes()
+        if Path(args.plot).suffix.lower().lstrip(".") not in kinds:
+            raise InvalidInputError("--plot", f"{args.plot}: the name must end in one of "
+                                              f"{', '.join('.' + k for k in sorted(kinds))}")
     json_model(args.model)
     doc = require_object(read_json(args.input))
     unknown = sorted(set(doc) - set(KEYS))

@@ -72,6 +72,9 @@ def _security(args):
         # checked here: gRPC's own complaint about a bad PEM is several log lines on stderr
         if marker not in read_text(path, flag):
             raise InvalidInputError(flag, f"{path} holds no PEM '{marker.strip('-')}' block")
+    from armpose.service.security import check_pem
+
+    check_pem(args.tls_cert, args.tls_key, args.tls_ca, names=("--tls-cert", "--tls-key", "--tls-ca"))
     try:
         tls = args.tls or args.tls_ca or args.tls_cert
         credentials = tls_credentials(args.tls_ca, args.tls_cert, args.tls_key) if tls else None

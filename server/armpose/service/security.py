@@ -87,8 +87,33 @@ def load_server_credentials(cert_path: str | Path, key_path: str | Path,
     cert = _pem(cert_path, "tls_cert", b"-----BEGIN CERTIFICATE")
     key = _pem(key_path, "tls_key", b"PRIVATE KEY-----")
     client_ca = _pem(client_ca_path, "tls_client_ca", b"-----BEGIN CERTIFICATE") if client_ca_path else None
+    check_pem(cert_path, key_path, client_ca_path)
     return grpc.ssl_server_credentials([(key, cert)], root_certificates=client_ca,
                                        require_client_auth=client_ca is not None)
+
+
+def check_pem(cert_path=None, key_path=None, ca_path=None, names=("tls_cert", "tls_key", "tls_client_ca")) -> None:
+    """Parse the PEM files with Python's ssl module, so that a broken certificate, a key
+    that is not the certificate's, or a bad CA is one error naming its flag (gRPC's own
+    report of these is a handshake failure or several C log lines).
+
+    Raises:
+        InvalidInputError: on ``names[0]`` (certificate), ``names[1]`` (key) or ``names[2]`` (CA).
+    """
+    import ssl
+
+    if cert_path:
+        try:
+            ssl.SSLContext(ssl.PROTOCOL_TLS_CLIENT).load_cert_chain(str(cert_path), str(key_path))
+        except ssl.SSLError as exc:
+            bad = names[1] if "KEY" in str(exc).upper() else names[0]
+            raise InvalidInputError(bad, f"{cert_path} / {key_path}: not a certificate and its private key "
+                                         f"({exc.reason or exc})") from None
+    if ca_path:
+        try:
+            ssl.SSLContext(ssl.PROTOCOL_TLS_CLIENT).load_verify_locations(cafile=str(ca_path))
+        except ssl.SSLError as exc:
+            raise InvalidInputError(names[2], f"{ca_path}: not a PEM CA certificate ({exc.reason or exc})") from None
 
 
 def token_digest(token: str | bytes) -> bytes:
