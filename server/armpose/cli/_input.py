@@ -87,7 +87,7 @@ def _check_tree(doc: Any, field: str) -> None:
                 p = f"{path}.{k}" if path else str(k)
                 stack.append((v, p, depth + 1, p))
         elif isinstance(value, list):
-            stack += [(v, f"{path}[{i}]" if path else f"[{i}]", depth + 1, key_path) for i, v in enumerate(value)]
+            stack += [(v, f"{path or field}[{i}]", depth + 1, key_path) for i, v in enumerate(value)]
 
 
 def require_object(doc: Any, field: str = "input") -> dict:
