@@ -33,7 +33,6 @@ from pathlib import Path
 import grpc
 import numpy as np
 
-import armpose.batch
 from armpose import ArmPose, Frame, Shoulder, SolveOptions, SolveRequest
 from armpose.model.spec import load_model
 from armpose.runtime import tune_allocator
@@ -70,7 +69,7 @@ def _median_seconds(fn, repeats: int) -> float:
 
 
 def _solver_name() -> str:
-    return "numba kernel (armpose.kernel)" if hasattr(armpose.batch, "kernel") else "numpy (armpose.batch)"
+    return "numba kernel (armpose.solver.kernel)"
 
 
 # --- servers ----------------------------------------------------------------------------

@@ -92,7 +92,7 @@ def _stdin(stream):
 @contextlib.contextmanager
 def _patched_long_work():
     """Server start, the evaluation studies and the demo raise :class:`_Stop`."""
-    import armpose.demo
+    import armpose.cli.demo
     import armpose.evaluation.compare
     import armpose.evaluation.robustness
     import armpose.service
@@ -100,7 +100,7 @@ def _patched_long_work():
     def stop(*a, **k):
         raise _Stop
 
-    targets = [(armpose.service, "create_server"), (armpose.demo, "run_demo"),
+    targets = [(armpose.service, "create_server"), (armpose.cli.demo, "run_demo"),
                (armpose.evaluation.robustness, "run_robustness"), (armpose.evaluation.compare, "run_compare")]
     saved = [(m, n, getattr(m, n)) for m, n in targets]
     for m, n in targets:

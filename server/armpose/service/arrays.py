@@ -18,9 +18,10 @@ import numpy as np
 
 from armpose.camera import Camera
 from armpose.errors import InvalidInputError
-from armpose.flags import FrameStatus
-from armpose.inputs import FACING_CAMERA, MAX_DISTANCE_M, MAX_PIXEL_PX
-from armpose.solution import SLOTS, BatchSolution
+from armpose.solver.flags import FrameStatus
+from armpose.solver.frames import FACING_CAMERA
+from armpose.solver.inputs import MAX_DISTANCE_M, MAX_PIXEL_PX
+from armpose.solver.solution import SLOTS, BatchSolution
 
 # --- arrays -------------------------------------------------------------------------
 
@@ -47,15 +48,17 @@ def read_array(msg, field: str, dtype: str = "<f8") -> np.ndarray:
     return arr.reshape(shape)
 
 
+WIRE_DTYPES = {"Float64Array": "<f8", "Int32Array": "<i4"}
+
+
 def write_array(msg, arr: np.ndarray, packed: bool = False) -> None:
     """Fill a Float64Array / Int32Array from ``arr`` (bytes unless ``packed``)."""
-    is_float = msg.DESCRIPTOR.name == "Float64Array"
-    a = np.ascontiguousarray(arr, dtype="<f8" if is_float else "<i4")
+    a = np.ascontiguousarray(arr, dtype=WIRE_DTYPES[msg.DESCRIPTOR.name])
     msg.shape[:] = a.shape
     if packed:
         msg.values[:] = a.ravel().tolist()
-    else:
-        msg.data = a.tobytes()
+        return
+    msg.data = a.tobytes()
 
 
 def per_frame(msg, field: str, n: int, item_shape: tuple, default) -> np.ndarray:

@@ -14,9 +14,10 @@ import numpy as np
 
 from armpose.camera import Camera
 from armpose.errors import InvalidInputError
-from armpose.inputs import FACING_CAMERA, MAX_DISTANCE_M, MAX_PIXEL_PX, MAX_SEGMENT_M, MIN_SEGMENT_M, SolveOptions
+from armpose.solver.frames import FACING_CAMERA
+from armpose.solver.inputs import MAX_DISTANCE_M, MAX_PIXEL_PX, MAX_SEGMENT_M, MIN_SEGMENT_M, SolveOptions
 from armpose.request import Frame, Shoulder
-from armpose.solution import Candidate
+from armpose.solver.solution import Candidate
 from armpose_proto.v1 import types_pb2 as pb
 
 SIDES = {pb.ARM_SIDE_UNSPECIFIED: "right", pb.ARM_SIDE_RIGHT: "right", pb.ARM_SIDE_LEFT: "left"}
@@ -172,7 +173,7 @@ def frame_input(req, camera: Camera, side: str, upper_arm_m: float, forearm_m: f
     ``rotation`` is (3, 3) or None; every per-frame array is a view of one small array
     (or of the read-only rotation): one allocation instead of eight.
     """
-    from armpose.inputs import BatchInput, shoulder_from_depth
+    from armpose.solver.inputs import BatchInput, shoulder_from_depth
 
     for name in ("elbow", "wrist"):
         if not req.HasField(name):

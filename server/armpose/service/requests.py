@@ -14,7 +14,7 @@ from google.protobuf.message import DecodeError
 
 from armpose.camera import Camera
 from armpose.errors import InvalidInputError
-from armpose.inputs import SolveOptions
+from armpose.solver.inputs import SolveOptions
 from armpose.service import messages as mg
 
 

@@ -15,7 +15,7 @@ import numpy as np
 from armpose.api import ArmPose
 from armpose.camera import Camera
 from armpose.errors import InvalidInputError
-from armpose.inputs import BatchInput, SolveOptions
+from armpose.solver.inputs import BatchInput, SolveOptions
 from armpose.request import SolveRequest
 from armpose.service import arrays as ar
 from armpose.service import limits as lm
@@ -23,7 +23,7 @@ from armpose.service import messages as mg
 from armpose.service import wire
 from armpose.service.requests import PartCache
 from armpose.service.work import Stop
-from armpose.solution import BatchSolution
+from armpose.solver.solution import BatchSolution
 from armpose_proto.v1 import armpose_service_pb2 as api_pb
 from armpose_proto.v1 import types_pb2 as pb
 
