@@ -130,8 +130,8 @@ def check_motion_case(rng, paths, tmp):
 
 
 def keypoints_case(rng, paths, tmp):
-    fmt = rng.choice(list(KEYPOINT_SEEDS) + ["bogus"])
-    seed = KEYPOINT_SEEDS.get(fmt, KEYPOINT_SEEDS["coco17"])
+    fmt = rng.choice(list(KEYPOINT_SEEDS) + ["mmpose", "auto", "bogus"])
+    seed = KEYPOINT_SEEDS.get(fmt) or KEYPOINT_SEEDS[rng.choice(list(KEYPOINT_SEEDS))]
     inputs = []
     for _ in range(rng.randint(1, 3)):
         if rng.random() < 0.75:

@@ -17,7 +17,7 @@ import sys
 from armpose.errors import ArmPoseError
 
 # Module names under armpose.cli, in the order they appear in --help.
-COMMANDS = ["solve", "keypoints", "model", "eval", "serve", "client", "demo", "check_motion"]
+COMMANDS = ["solve", "keypoints", "calibrate", "model", "eval", "serve", "client", "demo", "check_motion"]
 
 
 def _one_line(text: str) -> str:
