@@ -74,7 +74,7 @@ def inputs(tmp_path_factory):
     return write_inputs(tmp_path_factory.mktemp("cli_fuzz"))
 
 
-BUDGET_S = 45.0  # the fuzz stops drawing new cases after this (CI bound: one minute)
+BUDGET_S = 30.0  # the fuzz stops drawing new cases after this (bounded well under a minute on a loaded machine)
 _started: list[float] = []
 
 

@@ -19,7 +19,7 @@ WINDOW = 6
 GENERATED = re.compile(r"_pb2(_grpc)?\.pyi?$")
 # Modules still over the limit or repeating a block, with who is taking them apart. An entry
 # that no longer needs its exception fails the test: remove it.
-KNOWN_LONG = {"armpose/service/convert.py": "issue 10, service part: one adapter per wire format"}
+KNOWN_LONG: dict[str, str] = {}  # (service/convert.py was split into one module per wire format)
 KNOWN_REPEATS: dict[str, str] = {}
 
 
