@@ -31,6 +31,7 @@ DECODERS = ("viterbi", "single")
 # armpose.motion: the decoder's motion costs divide by the time steps).
 MAX_TIMESTAMP_S = 1e10
 MIN_STEP_S = 1e-6
+MAX_STREAM_FRAMES = 2 ** 31 - 1
 
 
 class TrackSession:
@@ -79,6 +80,8 @@ class TrackSession:
         """N of a chunk, checked against the limits (frames, answer bytes) before any work."""
         n = ar.frame_count(frames)
         lm.check_count("max_batch_frames", n, self.limits.max_batch_frames, "send smaller chunks")
+        # frame_index is an int32 on the wire: a longer session would wrap it
+        lm.check_count("stream_frames", self.n + n, MAX_STREAM_FRAMES, "open a new stream")
         rows = n if self.lag == 0 else 2 * n   # provisional rows + at most n final ones
         lm.check_answer(lm.track_answer_bytes(rows, self.setup.k, self.setup.options.covariance,
                                               self.limits.max_frame_errors), self.limits,
@@ -98,7 +101,6 @@ class TrackSession:
         self._check_times(t)
         stop.check(self.n)
         solution, errors, names = solve_message(self.arm, frames, self.setup, n)
-        errors = ar.with_errors(errors, ar.scrub_solution(solution))
         first = self.n
         self.chunks.append((first, solution, t))
         self.last_solution = solution
@@ -141,6 +143,11 @@ class TrackSession:
         order = np.lexsort((final, frames))
         frames, slots, final = frames[order], slots[order], final[order]
         arrays, status, times = self._gather(frames, slots, k)
+        status = status.copy()  # (scrub marks rows in the answer, not in the kept solutions)
+        not_finite = ar.scrub(arrays, status)
+        if not_finite:  # (rows are answered in frame order: the row index gives the frame)
+            errors = [*errors, *((InvalidInputError("", e.reason, frame=int(frames[e.frame])), {}, 0)
+                                 for e in not_finite)]
         fields = {"frame_index": frames, "timestamps_s": times, "is_final": final.astype(np.int32),
                   "status": ar.status_to_proto(status), "chosen_slot": slots}
         errors = list(errors)[:self.limits.max_frame_errors]
