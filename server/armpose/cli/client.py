@@ -27,7 +27,7 @@ def register(sub) -> None:
     p.add_argument("--tls-key", metavar="PEM", help="private key of --tls-cert")
     p.add_argument("--token-file", metavar="FILE", help="file whose first line is the bearer token")
     what = p.add_subparsers(dest="call", required=True, metavar="CALL")
-    what.add_parser("health", help="print the server's health status")
+    what.add_parser("health", help="print the server's health status (exit 1 unless SERVING: a probe)")
     what.add_parser("model", help="print the server's arm model")
     s = what.add_parser("solve", help="solve one frame: JSON {camera, elbow_px, wrist_px, shoulder_in_camera_m | "
                                       "shoulder_px [+ shoulder_depth_m], side?, best_only?}")
@@ -119,4 +119,5 @@ def run(args) -> int:
         return 2
     json.dump(out, sys.stdout, indent=2)
     sys.stdout.write("\n")
-    return 0
+    # health is a probe (deploy/Dockerfile HEALTHCHECK): exit 1 unless SERVING
+    return 1 if args.call == "health" and out["status"] != "SERVING" else 0
