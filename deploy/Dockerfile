@@ -25,8 +25,12 @@ RUN groupadd --system --gid 10001 armpose \
 COPY --from=build /opt/armpose /opt/armpose
 # numba writes its compiled kernels to NUMBA_CACHE_DIR: /tmp stays writable under a
 # read-only root filesystem (Kubernetes mounts an emptyDir there).
+# ARMPOSE_INSECURE=1: plaintext on 0.0.0.0, for TLS terminated by the ingress or the mesh
+# (docs/SECURITY.md); for TLS in the process mount a secret, set ARMPOSE_TLS_CERT and
+# ARMPOSE_TLS_KEY (and ARMPOSE_TOKEN_FILE) and drop it. Without either, serve exits 2.
 ENV PATH=/opt/armpose/bin:$PATH \
     ARMPOSE_HOST=0.0.0.0 \
+    ARMPOSE_INSECURE=1 \
     ARMPOSE_PORT=50051 \
     ARMPOSE_LOG_LEVEL=INFO \
     NUMBA_CACHE_DIR=/tmp/numba-cache \

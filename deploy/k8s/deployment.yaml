@@ -40,6 +40,10 @@ spec:
           env:
             - name: ARMPOSE_HOST
               value: "0.0.0.0"
+            # Plaintext in the pod network (TLS at the ingress/mesh, docs/SECURITY.md); for
+            # TLS in the process set ARMPOSE_TLS_CERT/ARMPOSE_TLS_KEY from a secret instead.
+            - name: ARMPOSE_INSECURE
+              value: "1"
             - name: ARMPOSE_PORT
               value: "50051"
             - name: ARMPOSE_WORKERS

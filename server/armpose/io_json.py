@@ -89,7 +89,8 @@ def parse_camera(value: Any, path: str) -> Camera:
     if not isinstance(dist, list):
         raise InvalidInputError(f"{path}.distortion", "must be a list of numbers")
     number = {name: _number(obj[key], f"{path}.{key}") for name, key in keys.items() if key is not None}
-    size = {name: int(number.get(name, 0)) for name in ("width_px", "height_px")}
+    size = {name: _pixels(obj[keys[name]], f"{path}.{keys[name]}") for name in ("width_px", "height_px")
+            if keys[name] is not None}
     try:
         return Camera(fx_px=number["fx_px"], fy_px=number["fy_px"], cx_px=number["cx_px"], cy_px=number["cy_px"],
                       skew_px=number.get("skew_px", 0.0),
@@ -166,6 +167,14 @@ def _number(value: Any, path: str) -> float:
     if not math.isfinite(value):
         raise InvalidInputError(path, "must be finite")
     return float(value)
+
+
+def _pixels(value: Any, path: str) -> int:
+    """An image size [px]: a whole number in 0..10^6 (0 = unknown)."""
+    number = _number(value, path)
+    if number != int(number) or not 0 <= number <= 1_000_000:
+        raise InvalidInputError(path, f"must be a whole number of pixels in 0..1000000, got {json.dumps(value)}")
+    return int(number)
 
 
 def _numbers(value: Any, size: int, path: str) -> np.ndarray:

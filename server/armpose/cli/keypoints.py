@@ -8,8 +8,9 @@ import sys
 from pathlib import Path
 
 from armpose.calibration import load_calibration
+from armpose.cli._input import check_number, check_path, read_json, read_text
 from armpose.errors import InvalidInputError
-from armpose.keypoints import FORMATS, SKELETONS, frames_from_files
+from armpose.keypoints import FORMATS, SKELETONS, expand_paths, frames_from_files
 
 
 MAX_REASONS = 10  # refused frames named one per line on stderr; the rest counted
@@ -43,9 +44,32 @@ def register(sub) -> None:
     p.set_defaults(run=run)
 
 
+def _check_flags(args) -> None:
+    """Refuse impossible numbers before reading anything."""
+    if args.person < 0:
+        raise InvalidInputError("--person", f"must be >= 0 (people are counted from 0), got {args.person}")
+    if args.camera:
+        for name, value in zip(("FX", "FY", "CX", "CY"), args.camera):
+            check_number(value, f"--camera {name}", 0 if name in ("FX", "FY") else None, 1e7,
+                         low_open=name in ("FX", "FY"))
+    check_number(args.shoulder_depth_m, "--shoulder-depth-m", 0, 1e4, low_open=True)
+    check_number(args.fps, "--fps", 0, 1e6, low_open=True)
+    check_number(args.upper_arm_m, "--upper-arm-m", 0, 1e3, low_open=True)
+    check_number(args.forearm_m, "--forearm-m", 0, 1e3, low_open=True)
+    check_number(args.sigma_px, "--sigma-px", 0, 1e4)
+    if args.image_size and not all(0 < v <= 1_000_000 for v in args.image_size):
+        raise InvalidInputError("--image-size", f"W and H must be in 1..1000000 px, got {args.image_size}")
+
+
 def run(args) -> int:
+    _check_flags(args)
+    for name in args.inputs:
+        check_path(name, "inputs")
+    for path in expand_paths(args.inputs):  # what the readers cannot name (non-UTF-8, deep, 1e400), named here
+        read_json(str(path), field=str(path))
     calibrated = None
     if args.camera_file:  # fail first, naming the file and key, before reading any keypoint
+        read_text(args.camera_file, "--camera-file")  # missing, a folder, empty or not text: one line
         calibrated = load_calibration(args.camera_file, args.camera_name)
     elif args.camera_name is not None:
         raise InvalidInputError("camera_name", "needs --camera-file")

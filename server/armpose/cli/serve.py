@@ -5,6 +5,10 @@ underscores, e.g. ``ARMPOSE_MAX_STREAMS``); a flag wins over its variable. The l
 and their defaults are those of :class:`armpose.service.ServiceLimits`
 (docs/SERVICE.md, "Limits").
 
+Security (docs/SECURITY.md): ``--tls-cert``/``--tls-key`` serve TLS, ``--tls-client-ca``
+adds mutual TLS, ``--token-file`` requires ``authorization: Bearer <token>`` on every call
+but health. A non-loopback ``--host`` without TLS is refused (exit 2) unless ``--insecure``.
+
 Shutdown: at the signal health turns NOT_SERVING; for ``--drain-s`` calls are still
 accepted (load balancers see the status first); then new calls are refused, in-flight
 ones get the rest of ``--grace-s``, then they are cancelled; the process exits within
@@ -19,6 +23,8 @@ import signal
 import sys
 import threading
 from dataclasses import fields
+
+from armpose.errors import InvalidInputError
 
 _LIMIT_HELP = {
     "max_message_bytes": "largest message in or out [bytes]",
@@ -37,20 +43,27 @@ DEFAULTS = {"host": "127.0.0.1", "port": 50051, "model": None, "workers": 2, "gr
             "log_level": "INFO", "reflection": True}
 
 
+LOG_LEVELS = ("CRITICAL", "ERROR", "WARNING", "INFO", "DEBUG")
+
+
 def _env(name: str, cast, default):
+    """The default of a flag from ``ARMPOSE_<NAME>``. A value that ``cast`` refuses is kept
+    as its string: argparse then converts it with the flag's type and reports the flag
+    (one line, exit 2), or :func:`_check` does; a bad variable never breaks another
+    subcommand."""
     value = os.environ.get(f"ARMPOSE_{name.upper()}")
     if value is None or value == "":
         return default
     try:
         return cast(value)
     except ValueError:
-        raise SystemExit(f"armpose serve: ARMPOSE_{name.upper()}={value!r} is not a valid {cast.__name__}") from None
+        return value
 
 
-def _flag(p, name: str, cast, default, text: str) -> None:
+def _flag(p, name: str, cast, default, text: str, **kw) -> None:
     shown = "embedded" if default is None else default
     p.add_argument("--" + name.replace("_", "-"), type=cast, default=_env(name, cast, default),
-                   help=f"{text} [ARMPOSE_{name.upper()}] (default {shown})")
+                   help=f"{text} [ARMPOSE_{name.upper()}] (default {shown})", **kw)
 
 
 def _bool(value: str) -> bool:
@@ -77,7 +90,49 @@ def register(sub) -> None:
     p.add_argument("--no-reflection", dest="reflection", action="store_false",
                    default=_env("reflection", _bool, DEFAULTS["reflection"]),
                    help="do not serve grpc.reflection [ARMPOSE_REFLECTION=0]")
+    _flag(p, "tls_cert", str, None, "server certificate chain (PEM): serve TLS", metavar="PEM")
+    _flag(p, "tls_key", str, None, "private key of --tls-cert (PEM)", metavar="PEM")
+    _flag(p, "tls_client_ca", str, None, "CA of client certificates (PEM): require mutual TLS", metavar="PEM")
+    _flag(p, "token_file", str, None, "bearer tokens, one per line: every call but health needs one", metavar="FILE")
+    p.add_argument("--insecure", action="store_true", default=_env("insecure", _bool, False),
+                   help="allow plaintext on a non-loopback --host [ARMPOSE_INSECURE=1]")
     p.set_defaults(run=run)
+
+
+def _check(args) -> None:
+    """Refuse impossible settings before anything starts (one line naming the flag, exit 2)."""
+    from armpose.cli._input import json_model
+    from armpose.service.security import is_loopback
+
+    for name in ("reflection", "insecure"):
+        if isinstance(getattr(args, name), str):
+            raise InvalidInputError(f"ARMPOSE_{name.upper()}", "must be 1/true/yes/on or 0/false/no/off, "
+                                                                f"got {getattr(args, name)!r}")
+    if not 0 <= args.port <= 65535:
+        raise InvalidInputError("--port", f"must be in 0..65535, got {args.port}")
+    if not 1 <= args.workers <= 1024:
+        raise InvalidInputError("--workers", f"must be in 1..1024, got {args.workers}")
+    for flag, value in (("--grace-s", args.grace_s), ("--drain-s", args.drain_s)):
+        if not 0 <= value <= 3600:  # also refuses nan
+            raise InvalidInputError(flag, f"must be in 0..3600 s, got {value}")
+    if args.log_level.upper() not in LOG_LEVELS:
+        raise InvalidInputError("--log-level", f"must be one of {', '.join(LOG_LEVELS)}, got {args.log_level!r}")
+    json_model(args.model)
+    if not args.tls_cert and not args.insecure and not is_loopback(args.host):
+        raise InvalidInputError("--host", f"refusing plaintext on non-loopback address {args.host!r}: "
+                                          "give --tls-cert and --tls-key, or --insecure")
+
+
+def security_kwargs(args) -> dict:
+    """create_server's ``server_credentials`` and ``interceptors`` from the TLS/token flags."""
+    from armpose.service.security import server_security
+
+    try:
+        credentials, interceptors = server_security(args.tls_cert, args.tls_key, args.tls_client_ca,
+                                                    args.token_file, aio=True)
+    except InvalidInputError as exc:  # name the flag, not the parameter
+        raise InvalidInputError("--" + exc.field.replace("_", "-"), exc.reason) from None
+    return dict(server_credentials=credentials, interceptors=interceptors)
 
 
 def server_kwargs(args) -> dict:
@@ -85,13 +140,14 @@ def server_kwargs(args) -> dict:
     security helper's flags, which add ``interceptors`` / ``server_credentials``)."""
     from armpose.service import ServiceLimits
 
-    try:
-        limits = ServiceLimits(**{f.name: getattr(args, f.name) for f in fields(ServiceLimits)})
-        if args.workers < 1 or not args.grace_s >= 0 or not args.drain_s >= 0:
-            raise ValueError("--workers must be >= 1, --grace-s and --drain-s >= 0")
-    except ValueError as exc:
-        print(f"armpose serve: {exc}", file=sys.stderr)
-        raise SystemExit(2) from None
+    for f in fields(ServiceLimits):
+        try:
+            ServiceLimits(**{f.name: getattr(args, f.name)})
+        except ValueError as exc:
+            raise InvalidInputError("--" + f.name.replace("_", "-"), str(exc)) from None
+    limits = ServiceLimits(**{f.name: getattr(args, f.name) for f in fields(ServiceLimits)})
+    if limits.max_message_bytes > 2**31 - 1:  # gRPC's message-size arguments are C ints
+        raise InvalidInputError("--max-message-bytes", f"must be <= {2**31 - 1}, got {limits.max_message_bytes}")
     return dict(model=args.model, max_workers=args.workers, limits=limits, reflection_enabled=args.reflection)
 
 
@@ -99,6 +155,8 @@ def run(args) -> int:
     from armpose.runtime import tune_allocator
     from armpose.service import create_server
 
+    _check(args)
+    kwargs = server_kwargs(args) | security_kwargs(args)  # every refusal before anything starts
     tune_allocator()  # keep the solver's large temporaries in the heap (armpose.runtime)
     logging.basicConfig(level=args.log_level.upper(), format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     done = threading.Event()
@@ -111,8 +169,10 @@ def run(args) -> int:
     # Handlers first: a signal that comes as soon as the port is printed is a clean stop.
     signal.signal(signal.SIGTERM, on_signal)
     signal.signal(signal.SIGINT, on_signal)
-    server, port = create_server(f"{args.host}:{args.port}", **server_kwargs(args))
-    print(f"armpose serve: listening on {args.host}:{port}", file=sys.stderr, flush=True)
+    server, port = create_server(f"{args.host}:{args.port}", **kwargs)
+    mode = ("mutual TLS" if args.tls_client_ca else "TLS") if kwargs["server_credentials"] else "plaintext"
+    auth = ", bearer tokens required" if kwargs["interceptors"] else ""
+    print(f"armpose serve: listening on {args.host}:{port} ({mode}{auth})", file=sys.stderr, flush=True)
     while not done.wait(3600):
         pass
     stopped = server.stop(args.grace_s, args.drain_s).wait(args.grace_s + 0.5)
