@@ -10,7 +10,7 @@ from armpose.model.kinematics import PinocchioArm
 from armpose.model.spec import load_model
 from armpose.realmotion import list_trials, load_trial
 from armpose.realmotion.cameras import DISTANCE_M, FOCAL_PX, VIEWPOINTS, camera_setups, subject_axes
-from armpose.realmotion.markers import rigid_segments
+from armpose.realmotion.markers import elbow_centre_from_lateral, rigid_segments
 from armpose.realmotion.observation import TRACK_JOINTS, ObservationModel, observe
 from armpose.realmotion.readers import read_trc
 
@@ -44,6 +44,48 @@ def test_trial_lengths_constant_and_markers_sane(name):
     R = trial.R_world_body[np.isfinite(trial.R_world_body).all(axis=(1, 2))]
     np.testing.assert_allclose(np.einsum("nji,njk->nik", R, R), np.broadcast_to(np.eye(3), R.shape), atol=1e-5)
     np.testing.assert_allclose(np.linalg.det(R), 1.0, atol=1e-5)
+
+
+# Truth within the model's limits per committed trial and arm (issue 11: "the model's zeros
+# are right"); racing's misses are near-straight elbows (flexion < 15°, θ3 unobservable) and
+# the scapula-cluster torso frame.
+WITHIN_FLOOR = {"kst_tennis_serve": 0.98, "kst_wheelchair_racing": 0.85, "pyomeca_box_lift": 0.99}
+
+
+@pytest.mark.parametrize("name", COMMITTED)
+def test_true_postures_are_anatomical(spec, name):
+    """Every arm's torso frame is its own (y up: the elbow below the shoulder on median;
+    z = x × y: the hand in front, posterior z for the right arm, anterior for the left's
+    turned frame), and the true postures lie inside the model's joint limits."""
+    trial = load_trial(name)
+    for side in trial.arms:
+        ok = trial.available(side)
+        elbow, wrist = trial.arm_in_torso_m(side)
+        assert np.median(elbow[ok, 1]) < 0, f"{name} {side}: the elbow is above the shoulder"
+        z_sign = 1.0 if side == "right" else -1.0  # z = x × y: posterior for the right arm, anterior for the left
+        assert np.median(z_sign * wrist[ok, 2]) < 0, f"{name} {side}: the hand is behind the body"
+        within = trial.joint_angles(spec, side).within_limits[ok].mean()
+        assert within >= WITHIN_FLOOR[name], f"{name} {side}: truth within limits {within:.1%}"
+
+
+def test_elbow_centre_from_lateral_marker_recovers_the_centre():
+    """A marker offset along the flexion axis (lateral) is moved back to the joint centre."""
+    rng = np.random.default_rng(5)
+    n = 400
+    for side, sign in (("right", 1.0), ("left", -1.0)):
+        up_arm = rng.normal(size=(n, 3))
+        up_arm /= np.linalg.norm(up_arm, axis=1, keepdims=True)
+        perp = np.cross(up_arm, rng.normal(size=(n, 3)))
+        perp /= np.linalg.norm(perp, axis=1, keepdims=True)
+        flex = rng.uniform(np.radians(20), np.radians(150), n)
+        shoulder = rng.normal(size=(n, 3))
+        centre = shoulder + 0.28 * up_arm
+        wrist = centre + 0.26 * (np.cos(flex)[:, None] * up_arm + np.sin(flex)[:, None] * perp)
+        axis = sign * np.cross(wrist - centre, shoulder - centre)
+        marker = centre + 0.04 * axis / np.linalg.norm(axis, axis=1, keepdims=True)
+        got = elbow_centre_from_lateral(shoulder, marker, wrist, side, offset_m=0.04)
+        np.testing.assert_allclose(got, centre, atol=1e-5, err_msg=side)
+        assert np.linalg.norm(marker - centre, axis=1).min() > 0.039  # the uncorrected marker was 4 cm off
 
 
 def test_unknown_trial_names_the_field(tmp_path):

@@ -11,7 +11,9 @@ The joint-centre rules (docs/REAL_MOTION.md and benchmarks/data/real_motion/SOUR
   acromion–acromion distance below the acromion marker along the torso's down axis
   (Rab et al. 2002, Gait & Posture 15:113); with one acromion only, that fraction of
   :data:`TYPICAL_BIACROMIAL_M`; or the source's own glenohumeral estimate;
-- elbow: the midpoint of the lateral and medial epicondyles, else the one elbow marker;
+- elbow: the midpoint of the lateral and medial epicondyles; with a lateral marker only
+  (Plug-in Gait ``ELB``), that marker moved medially along the elbow's flexion axis by
+  :data:`ELBOW_OFFSET_M` (:func:`elbow_centre_from_lateral`);
 - wrist: the midpoint of the radial and ulnar styloids (or the wrist-bar markers);
 - hip keypoint: the hip-joint centre from the ASIS (Bell et al. 1990: from the ASIS
   midpoint, 36 % of the inter-ASIS width to the side, 30 % down, 19 % back), else a
@@ -25,6 +27,9 @@ import warnings
 import numpy as np
 
 SHOULDER_DROP_FRACTION = 0.17
+# Lateral elbow marker → elbow centre [m]: half a typical adult humeral epicondylar breadth
+# (6–7 cm) plus a 14 mm marker's radius, as Plug-in Gait's elbow offset (width/2 + radius).
+ELBOW_OFFSET_M = 0.040
 TYPICAL_BIACROMIAL_M = 0.38
 # Bell et al. (1990), fractions of the inter-ASIS width, from the ASIS midpoint.
 HIP_LATERAL, HIP_DOWN, HIP_BACK = 0.36, 0.30, 0.19
@@ -70,6 +75,27 @@ def shoulder_centre(acromion: np.ndarray, R_world_body: np.ndarray, biacromial_m
     ``SHOULDER_DROP_FRACTION · biacromial_m`` (per frame or a constant) [m]."""
     drop = SHOULDER_DROP_FRACTION * np.asarray(biacromial_m, dtype=float)
     return acromion - np.reshape(drop, (-1, 1)) * R_world_body[:, :, 1]
+
+
+def elbow_centre_from_lateral(shoulder: np.ndarray, lateral_marker: np.ndarray, wrist: np.ndarray, side: str,
+                              offset_m: float = ELBOW_OFFSET_M, iterations: int = 20) -> np.ndarray:
+    """Elbow joint centre (N, 3) from a marker on the lateral epicondyle [m]: the marker
+    moved ``offset_m`` medially along the flexion axis, the normal of the arm's plane
+    (shoulder, elbow centre, wrist), found by fixed-point iteration from the marker.
+
+    Why: taking the marker itself as the centre tilts the upper arm and the forearm in
+    opposite directions along the flexion axis (``offset/l1 + offset/l2`` ≈ 0.3 rad for
+    4 cm), which reads as a bend towards the midline: humeral rotation biased by tens of
+    degrees towards internal where the elbow is nearly straight. The axis (right arm)
+    is ``(wrist − elbow) × (shoulder − elbow)``, lateral for a flexed elbow in any
+    humeral orientation; the left arm's is its opposite.
+    """
+    sign = {"right": 1.0, "left": -1.0}[side]
+    centre = np.array(lateral_marker, dtype=float)
+    for _ in range(iterations):
+        axis = sign * unit(np.cross(wrist - centre, shoulder - centre))
+        centre = lateral_marker - offset_m * axis
+    return centre
 
 
 def hips_from_asis(r_asis: np.ndarray, l_asis: np.ndarray, R_world_body: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

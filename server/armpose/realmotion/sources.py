@@ -79,10 +79,11 @@ def _tennis(m: MarkerData) -> dict[str, np.ndarray]:
     hips = mk.hips_from_asis(m.marker("RASI"), m.marker("LASI"), R)
     joints = {}
     for i, (side, s) in enumerate((("right", "R"), ("left", "L"))):
-        joints[side] = {"shoulder": mk.shoulder_centre(m.marker(s + "SHO"), R, width),
-                        "elbow": m.marker(s + "ELB"),  # lateral epicondyle marker (no medial one)
-                        "wrist": mk.midpoint(m.marker(s + "WRA"), m.marker(s + "WRB")),
-                        "hip": hips[i]}
+        shoulder = mk.shoulder_centre(m.marker(s + "SHO"), R, width)
+        wrist = mk.midpoint(m.marker(s + "WRA"), m.marker(s + "WRB"))
+        # ELB is on the lateral epicondyle (no medial marker): moved to the centre.
+        joints[side] = {"shoulder": shoulder, "wrist": wrist, "hip": hips[i],
+                        "elbow": mk.elbow_centre_from_lateral(shoulder, m.marker(s + "ELB"), wrist, side)}
     return _arrays(R, joints)
 
 
@@ -120,15 +121,16 @@ def _hamner(m: MarkerData) -> dict[str, np.ndarray]:
     right = left → right acromion."""
     racr, lacr = m.marker("R.Acromium"), m.marker("L.Acromium")
     rasi, lasi = m.marker("R.ASIS"), m.marker("L.ASIS")
-    R = mk.torso_frame(racr - lacr, mk.midpoint(racr, lacr) - mk.midpoint(rasi, lasi))
+    pelvis = mk.midpoint(mk.midpoint(rasi, lasi), m.marker("V.Sacral"))  # not the ASIS: ~10 cm anterior
+    R = mk.torso_frame(racr - lacr, mk.midpoint(racr, lacr) - pelvis)
     width = _biacromial(racr, lacr)
     hips = mk.hips_from_asis(rasi, lasi, R)
     joints = {}
     for i, (side, s) in enumerate((("right", "R"), ("left", "L"))):
-        joints[side] = {"shoulder": mk.shoulder_centre(m.marker(f"{s}.Acromium"), R, width),
-                        "elbow": m.marker(f"{s}.Elbow"),
-                        "wrist": mk.midpoint(m.marker(f"{s}.Wrist.Med"), m.marker(f"{s}.Wrist.Lat")),
-                        "hip": hips[i]}
+        shoulder = mk.shoulder_centre(m.marker(f"{s}.Acromium"), R, width)
+        wrist = mk.midpoint(m.marker(f"{s}.Wrist.Med"), m.marker(f"{s}.Wrist.Lat"))
+        joints[side] = {"shoulder": shoulder, "wrist": wrist, "hip": hips[i],  # Elbow: lateral epicondyle
+                        "elbow": mk.elbow_centre_from_lateral(shoulder, m.marker(f"{s}.Elbow"), wrist, side)}
     return _arrays(R, joints)
 
 
