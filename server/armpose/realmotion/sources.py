@@ -117,8 +117,8 @@ def _box_lift(m: MarkerData) -> dict[str, np.ndarray]:
 
 
 def _hamner(m: MarkerData) -> dict[str, np.ndarray]:
-    """Hamner running: no spine marker, so up = ASIS midpoint → acromion midpoint and
-    right = left → right acromion."""
+    """Hamner running: no spine marker, so up = pelvis centre (ASIS midpoint and sacrum)
+    → acromion midpoint and right = left → right acromion; ``*.Elbow`` is lateral."""
     racr, lacr = m.marker("R.Acromium"), m.marker("L.Acromium")
     rasi, lasi = m.marker("R.ASIS"), m.marker("L.ASIS")
     pelvis = mk.midpoint(mk.midpoint(rasi, lasi), m.marker("V.Sacral"))  # not the ASIS: ~10 cm anterior
