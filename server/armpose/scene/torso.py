@@ -35,12 +35,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from armpose.scene.sign_chain import posterior_plus, transition_logp, viterbi_plus
 from armpose.scene.smooth import robust_sd, weighted_smooth
 
 #: Forward offset of the nose from the shoulder line over the torso height (≈ 0.10 / 0.50 m).
 NOSE_FORWARD_PER_TORSO = 0.2
 #: How fast a torso may turn about its up axis [rad/s] (sets the sign switching cost).
 MAX_YAW_RATE_RAD_S = 3.0
+#: Frame-to-frame noise of the lateral axis [rad] that the sign chain tolerates.
+AXIS_NOISE_FLOOR_RAD = 0.03
 #: Relative spread of log(right edge / left edge) that is not perspective: a real torso
 #: bends sideways and raises a shoulder (the synthetic rigid torso has none).
 PERSPECTIVE_MODEL_SD = 0.08
@@ -171,9 +174,12 @@ def fit_torso(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarr
         llr = _sign_evidence(obs, s, y, e1, e2, view, torso_angle, ratio_ref[0], sin_abs, pixel_sigma_rad)
         if extra_llr is not None:
             llr = llr + np.nan_to_num(extra_llr)
-        p_plus = _two_state_posterior(llr, sin_abs, MAX_YAW_RATE_RAD_S * dt_s)
-        sign = np.where(p_plus >= 0.5, 1.0, -1.0)
-        p_wrong = np.minimum(p_plus, 1.0 - p_plus)
+        x_plus = cos_yaw[..., None] * e1 + sin_abs[..., None] * e2
+        x_minus = cos_yaw[..., None] * e1 - sin_abs[..., None] * e2
+        logp = transition_logp(x_plus, x_minus, MAX_YAW_RATE_RAD_S * dt_s, AXIS_NOISE_FLOOR_RAD)
+        p_plus = posterior_plus(llr, logp)
+        sign = np.where(viterbi_plus(llr, logp), 1.0, -1.0)
+        p_wrong = np.where(sign > 0, 1.0 - p_plus, p_plus)
     else:
         sign, p_wrong = np.asarray(fixed_sign, dtype=float), np.zeros(cos_yaw.shape)
     x = cos_yaw[..., None] * e1 + (sign * sin_abs)[..., None] * e2
@@ -264,33 +270,3 @@ def _sign_evidence(obs: TorsoObservation, s, y, e1, e2, view, torso_angle, ratio
     sd = np.hypot(PERSPECTIVE_MODEL_SD, 2 * sigma_rad / torso_angle) / width
     llr += np.where(obs.w_hips_lr > 0, np.nan_to_num(2 * sin_abs * cue / sd**2), 0.0)
     return llr
-
-
-def _two_state_posterior(llr: np.ndarray, sin_abs: np.ndarray, max_step_rad: float) -> np.ndarray:
-    """P(ψ > 0) per frame (..., N) of a two-state chain: unary ``llr`` (log odds), and a
-    switch between frames costing ``(2 |ψ| / max_step)² / 2`` nats (the two branches are
-    2 |ψ| apart)."""
-    flat_llr = llr.reshape(-1, llr.shape[-1])
-    flat_sin = sin_abs.reshape(-1, sin_abs.shape[-1])
-    out = np.empty_like(flat_llr)
-    for row, (u, s) in enumerate(zip(flat_llr, flat_sin)):
-        n = u.size
-        psi = np.arcsin(np.clip(s, 0, 1))
-        switch = -0.5 * (2 * psi / max_step_rad) ** 2        # log P(switch) at frame t (up to a constant)
-        stay = np.log1p(-np.minimum(np.exp(switch), 0.5))
-        switch = np.minimum(switch, np.log(0.5))
-        unary = np.stack([u / 2, -u / 2], axis=-1)            # log-likelihood of (+, −)
-        fwd = np.empty((n, 2))
-        fwd[0] = unary[0] - np.logaddexp(*unary[0])
-        for t in range(1, n):
-            prev = fwd[t - 1]
-            fwd[t] = unary[t] + np.logaddexp(prev + stay[t], prev[::-1] + switch[t])
-            fwd[t] -= np.logaddexp(*fwd[t])
-        bwd = np.zeros((n, 2))
-        for t in range(n - 2, -1, -1):
-            nxt = bwd[t + 1] + unary[t + 1]
-            bwd[t] = np.logaddexp(nxt + stay[t + 1], nxt[::-1] + switch[t + 1])
-            bwd[t] -= np.logaddexp(*bwd[t])
-        post = fwd + bwd
-        out[row] = 1.0 / (1.0 + np.exp(post[:, 1] - post[:, 0]))
-    return out.reshape(llr.shape)
