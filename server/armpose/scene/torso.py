@@ -40,8 +40,9 @@ from armpose.scene.smooth import robust_sd, weighted_smooth
 
 #: Forward offset of the nose from the shoulder line over the torso height (≈ 0.10 / 0.50 m).
 NOSE_FORWARD_PER_TORSO = 0.2
-#: How fast a torso may turn about its up axis [rad/s] (sets the sign switching cost).
-MAX_YAW_RATE_RAD_S = 3.0
+#: How fast a torso may turn about its up axis [rad/s] (sets the sign chain's turn cost):
+#: a sport's trunk (the tennis serve of armpose.realmotion) turns faster than 3 rad/s.
+MAX_YAW_RATE_RAD_S = 6.0
 #: Frame-to-frame noise of the lateral axis [rad] that the sign chain tolerates.
 AXIS_NOISE_FLOOR_RAD = 0.03
 #: Relative spread of log(right edge / left edge) that is not perspective: a real torso
