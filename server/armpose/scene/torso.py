@@ -19,9 +19,11 @@ The model (docs/TRACK.md, "Torso"):
 3. **The sign of ψ** (which shoulder is nearer) is what a single view leaves ambiguous.
    Two cues vote per frame: the nose sits in front of the shoulder line, so it shifts
    sideways by ``sin ψ`` times its forward offset; and the nearer side's shoulder-to-hip
-   edge looks longer (perspective). A two-state hidden Markov chain over the sequence
-   (forward–backward) accumulates them; switching sign costs little only where ψ is
-   near 0 (where both signs are the same body). Its posterior enters the uncertainty.
+   edge looks longer (perspective). A two-state chain over the sequence
+   (:mod:`armpose.scene.sign_chain`) accumulates them, its transitions the torso's turn
+   between the two candidate axes of consecutive frames (free near ψ = 0, and following
+   the body through edge-on); its Viterbi path is the sign, its posterior enters the
+   uncertainty.
 4. **Smoothing.** The observations (rays of the midpoints and of the shoulder and hip
    lines) are smoothed over time with confidence weights before the geometry.
 
