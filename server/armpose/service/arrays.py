@@ -245,13 +245,10 @@ def arrays_from_proto(msg, camera: Camera, n: int, upper_arm_m: float, forearm_m
 
 
 def merge_errors(solution: BatchSolution, pre: dict[int, InvalidInputError]) -> list[InvalidInputError]:
-    """The solver's per-frame errors with the conversion errors taking precedence."""
-    if not pre:
-        return solution.errors
-    merged = {e.frame: e for e in solution.errors}
-    merged.update(pre)
-    solution.status[list(pre)] = FrameStatus.INVALID_INPUT
-    return [merged[i] for i in sorted(merged)]
+    """The solver's per-frame errors with the conversion errors ``pre`` (frame -> error)
+    taking precedence (:meth:`BatchSolution.merge_errors`)."""
+    solution.merge_errors(list(pre.values()))
+    return solution.errors
 
 
 def shifted(err: InvalidInputError, offset: int) -> InvalidInputError:

@@ -15,7 +15,7 @@ import numpy as np
 from armpose.camera import Camera
 from armpose.errors import InvalidInputError
 from armpose.solver.frames import FACING_CAMERA
-from armpose.solver.inputs import MAX_DISTANCE_M, MAX_PIXEL_PX, MAX_SEGMENT_M, MIN_SEGMENT_M, SolveOptions
+from armpose.solver.inputs import MAX_DISTANCE_M, MAX_PIXEL_PX, MAX_SEGMENT_M, MIN_SEGMENT_M, SolveOptions, check_rotation
 from armpose.request import Frame, Shoulder
 from armpose.solver.solution import Candidate
 from armpose_proto.v1 import types_pb2 as pb
@@ -63,12 +63,7 @@ def rotation_from_proto(msg, field: str) -> np.ndarray | None:
         return None
     if len(msg.row_major) != 9:
         raise InvalidInputError(f"{field}.row_major", f"must hold 9 values (row-major 3x3), got {len(msg.row_major)}")
-    rot = np.array(msg.row_major, dtype=float).reshape(3, 3)
-    if not np.isfinite(rot).all():
-        raise InvalidInputError(f"{field}.row_major", "must be finite")
-    if np.abs(rot.T @ rot - np.eye(3)).max() > 1e-6 or np.linalg.det(rot) < 0:
-        raise InvalidInputError(f"{field}.row_major", "must be a proper rotation matrix (RᵀR = I, det = +1)")
-    return rot
+    return check_rotation(np.array(msg.row_major, dtype=float), f"{field}.row_major")
 
 
 def optional_length(msg, name: str, field: str | None = None) -> float | None:
