@@ -15,7 +15,7 @@ import numpy as np
 
 from armpose.camera import Camera
 from armpose.errors import InvalidInputError
-from armpose.realmotion.markers import unit
+from armpose.solver.frames import unit
 from armpose.realmotion.trial import MotionTrial
 
 #: Viewpoint classes: ranges of |yaw| [deg] (the side is drawn at random).

@@ -26,6 +26,8 @@ import warnings
 
 import numpy as np
 
+from armpose.solver.frames import unit
+
 SHOULDER_DROP_FRACTION = 0.17
 # Lateral elbow marker → elbow centre [m]: half a typical adult humeral epicondylar breadth
 # (6–7 cm) plus a 14 mm marker's radius, as Plug-in Gait's elbow offset (width/2 + radius).
@@ -35,12 +37,6 @@ TYPICAL_BIACROMIAL_M = 0.38
 HIP_LATERAL, HIP_DOWN, HIP_BACK = 0.36, 0.30, 0.19
 # Placeholder hips: below the shoulder midpoint [m] (torso length and half hip width).
 PLACEHOLDER_TORSO_M, PLACEHOLDER_HALF_HIP_M = 0.50, 0.09
-
-
-def unit(v: np.ndarray) -> np.ndarray:
-    """Rows of ``v`` (..., 3) divided by their norms (NaN stays NaN)."""
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
 def midpoint(a: np.ndarray, b: np.ndarray) -> np.ndarray:

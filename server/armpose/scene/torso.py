@@ -39,6 +39,7 @@ import numpy as np
 
 from armpose.scene.sign_chain import posterior_plus, transition_logp, viterbi_plus
 from armpose.scene.smooth import robust_sd, weighted_smooth
+from armpose.solver.frames import unit
 
 #: Forward offset of the nose from the shoulder line over the torso height (≈ 0.10 / 0.50 m).
 NOSE_FORWARD_PER_TORSO = 0.2
@@ -127,11 +128,6 @@ class TorsoFit:
     mid_rays: np.ndarray
 
 
-def _unit(v: np.ndarray) -> np.ndarray:
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return v / np.linalg.norm(v, axis=-1, keepdims=True)
-
-
 def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.einsum("...i,...i->...", a, b)
 
@@ -198,20 +194,20 @@ def _axes(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarray |
     s, h = sm(obs.shoulder_mid, obs.w_shoulder), sm(obs.hip_mid, obs.w_hip)
     a_s, a_h = sm(obs.shoulder_line, obs.w_shoulder), sm(obs.hip_line, obs.w_hips_lr)
     has_hip = np.isfinite(h).all(axis=-1)
-    s_hat, h_hat = _unit(s), _unit(np.where(has_hip[..., None], h, s + np.array([0.0, 0.3, 0.0])))
-    view = _unit(s_hat + h_hat)
-    normal = _unit(np.cross(s_hat, h_hat))
+    s_hat, h_hat = unit(s), unit(np.where(has_hip[..., None], h, s + np.array([0.0, 0.3, 0.0])))
+    view = unit(s_hat + h_hat)
+    normal = unit(np.cross(s_hat, h_hat))
     torso_dir = h_hat - s_hat  # hip -> shoulder is −this; sign fixed below
     if up_in_camera is not None:
-        g = _unit(np.asarray(up_in_camera, dtype=float))
-        y = _unit(g - _dot(g, normal)[..., None] * normal)
+        g = unit(np.asarray(up_in_camera, dtype=float))
+        y = unit(g - _dot(g, normal)[..., None] * normal)
         y = np.where(has_hip[..., None], y, g)
     else:
-        y = _unit(np.cross(normal, view))
+        y = unit(np.cross(normal, view))
         y = np.where(has_hip[..., None], y, np.array([0.0, -1.0, 0.0]))
     y = np.where((_dot(y, -torso_dir) < 0)[..., None], -y, y)
-    v = _unit(view - _dot(view, y)[..., None] * y)
-    e1 = _unit(np.cross(y, v))
+    v = unit(view - _dot(view, y)[..., None] * y)
+    e1 = unit(np.cross(y, v))
     lateral = np.where(np.isfinite(a_s).all(axis=-1, keepdims=True), a_s, a_h)
     e1 = np.where((_dot(e1, lateral) < 0)[..., None], -e1, e1)
     e2 = np.cross(e1, y)
@@ -220,8 +216,8 @@ def _axes(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarray |
     torso_angle = np.linalg.norm(np.cross(s_hat, h_hat), axis=-1) / np.maximum(lean, 0.2)
     # Widths as angles between the unit rays of the two sides (z = 1 rays rebuilt from
     # the smoothed midpoint and line), along e1.
-    width_s = np.abs(_dot(_unit(s + a_s / 2) - _unit(s - a_s / 2), e1))
-    width_h = np.abs(_dot(_unit(h + a_h / 2) - _unit(h - a_h / 2), e1))
+    width_s = np.abs(_dot(unit(s + a_s / 2) - unit(s - a_s / 2), e1))
+    width_h = np.abs(_dot(unit(h + a_h / 2) - unit(h - a_h / 2), e1))
     return {"s": s, "y": y, "e1": e1, "e2": e2, "view": view, "torso_angle": torso_angle,
             "ratios": np.stack([width_s / torso_angle, width_h / torso_angle], axis=-1),
             "shoulder_rays": np.stack([s + a_s / 2, s - a_s / 2], axis=-2), "mid_rays": np.stack([s, h], axis=-2)}
@@ -260,7 +256,7 @@ def _sign_evidence(obs: TorsoObservation, s, y, e1, e2, view, torso_angle, ratio
     llr = np.zeros(sin_abs.shape)
     # Nose: lateral offset over the torso height ≈ NOSE_FORWARD_PER_TORSO · sin ψ; the head
     # turns on its own, hence the floor of 0.1 on its spread.
-    nose = _unit(obs.nose) - _unit(s)
+    nose = unit(obs.nose) - unit(s)
     cue = _dot(nose, e1) / torso_angle
     sd = np.hypot(0.1, np.sqrt(2) * sigma_rad / torso_angle)
     k = NOSE_FORWARD_PER_TORSO * sin_abs

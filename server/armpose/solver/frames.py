@@ -62,3 +62,10 @@ def to_model_torso(points_in_torso: np.ndarray, side: str) -> np.ndarray:
     """Points (..., 3) in the arm's torso frame → the right-arm model's torso frame
     (the mirror is its own inverse, so this also maps back)."""
     return points_in_torso * MIRROR_LEFT if side == "left" else points_in_torso
+
+
+def unit(v: np.ndarray) -> np.ndarray:
+    """Rows of ``v`` (..., 3) divided by their norms; NaN (or a zero row) gives NaN, never a
+    warning: callers mark absent joints with NaN and keep going."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return v / np.linalg.norm(v, axis=-1, keepdims=True)
