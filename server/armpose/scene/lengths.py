@@ -1,29 +1,36 @@
 """Segment lengths over a sequence, with their uncertainty (SPEC §5, beyond paper §4.1).
 
-Two estimators per arm, then their combination (docs/TRACK.md, "Lengths"):
+Estimators per arm, then their combination (docs/TRACK.md, "Lengths"):
 
-- **Lower bounds** (the logic of :mod:`armpose.lengths`, generalised): every frame bounds
-  the upper arm from below by the distance from the shoulder to the elbow's ray, and the
-  forearm by the distance from the nearer of the two possible elbows to the wrist's ray.
-  The bounds reach the length in the frames where the segment is parallel to the image
-  plane; noise spreads them on both sides. The estimate is a high weighted quantile
-  (:data:`BOUND_QUANTILE`) of the bounds of confident frames (confidence-weighted, so a
-  zero-confidence keypoint never bounds anything), not their maximum, which one outlier
-  would set.
+- **Envelope of the lower bounds** (the logic of :mod:`armpose.lengths`, generalised):
+  every frame bounds the upper arm from below by the distance from the shoulder to the
+  elbow's ray, and the forearm by the distance from the nearer of the two possible
+  elbows to the wrist's ray. The bounds reach the length where the segment is parallel
+  to the image plane; the noise (keypoint σ, the keypoints' offsets from the joint
+  centres, the shoulder's depth error) spreads them on both sides, by 4–8 % of the
+  length on real keypoints, so a high quantile of them is about two noise σ too long.
+  :func:`armpose.scene.envelope.fit_envelope` fits their distribution instead
+  (``L cos φ`` + Gaussian noise + outliers, by maximum likelihood, frames weighted by
+  confidence: a zero-confidence keypoint bounds nothing), its noise capped at
+  :data:`JITTER_CAP` times the bounds' frame-to-frame jitter.
+- **The high quantile** of the forearm's bounds (:data:`BOUND_QUANTILE`, minus the
+  pixel noise's share): the forearm's bounds are loose (the nearer elbow root), their
+  top sparse when the clip rarely shows the forearm parallel, where the envelope's
+  model fits worst.
 - **Reference frames** (paper §4.1): in the frames where the whole arm looks longest,
   the arm is nearly parallel to the image plane, so the elbow and wrist are at the
   shoulder's depth: the lengths are those of the rays scaled to that depth. The median
   over the top :data:`REFERENCE_FRACTION` of frames.
 
-The two are combined by inverse variance; each variance is a block bootstrap over the
+They are combined by inverse variance; each variance is a block bootstrap over the
 frames (blocks of one second, frames being correlated). Lengths given by a hint or a
 profile are used as they are.
 
 A short clip may never show a segment parallel to the image: its bounds then stay far
 below the length. When the estimate is below an anthropometric prior (from the torso
-height: :data:`PRIOR_PER_TORSO`, ±:data:`PRIOR_SD`) by more than two prior standard
-deviations, the bound is kept as what it is, a lower bound, and the estimate becomes the
-prior's mean given it (a normal truncated at the bound), with the prior's spread.
+height: :data:`PRIOR_PER_TORSO`, ±:data:`PRIOR_SD`) by more than :data:`PRIOR_Z` prior
+standard deviations, it is kept as a lower bound, and the estimate becomes the prior's
+mean given it (a normal truncated at the bound), with the prior's spread.
 """
 
 from __future__ import annotations
@@ -32,6 +39,7 @@ import numpy as np
 
 from armpose.camera import Camera
 from armpose.lengths import lower_bounds
+from armpose.scene.envelope import fit_envelope, jitter_m
 from armpose.scene.rays import intersect_rays
 from armpose.scene.types import ArmLengths
 
@@ -42,6 +50,14 @@ BOUND_QUANTILE = (0.98, 0.99)
 #: synthetic body scenes at σ 0–5 px: upper-arm RMS error ≤ 3.5 mm with the true shoulders).
 BOUND_Z = 1.0
 REFERENCE_FRACTION = 0.05
+#: Nelder–Mead steps of a bootstrap replica's envelope fit (started at the full fit).
+REFIT_STEPS = 40
+#: The envelope's noise σ is at most this many times the bounds' frame-to-frame jitter
+#: (the slow noise of keypoint offsets and depth is not in the jitter; without a cap a
+#: noise-free clip whose segment is rarely parallel is fitted with a made-up noise).
+JITTER_CAP = 4.0
+#: The forearm also takes its bounds' high quantile (module docstring).
+FOREARM_QUANTILE = True
 MIN_CONFIDENCE = 0.3
 BOOTSTRAP = 64
 #: Upper arm and forearm per torso height (shoulder to hip midpoints): Winter (2009)
@@ -49,6 +65,8 @@ BOOTSTRAP = 64
 PRIOR_PER_TORSO = (0.66, 0.52)
 #: Relative spread of that prior among adults.
 PRIOR_SD = 0.10
+#: An estimate this many prior standard deviations below the prior is taken for a bound.
+PRIOR_Z = 3.0
 
 
 def _weighted_quantile(values: np.ndarray, weights: np.ndarray, q: float) -> float:
@@ -109,8 +127,8 @@ def estimate_arm_lengths(camera: Camera, shoulder_in_camera_m: np.ndarray, elbow
         elbow_px, wrist_px: (N, 2) [px], NaN where absent.
         confidence: (N, 3) shoulder, elbow, wrist confidences.
         fps: frame rate [1/s] (sets the bootstrap blocks).
-        pixel_sigma_px: keypoint noise [px]: the bounds' spread (σ · depth / f for the
-            upper arm, √2 times that for the forearm) that the quantile removes.
+        pixel_sigma_px: keypoint noise [px]: the forearm quantile's spread (√2 σ · depth
+            / f) that it removes (the envelope fits its own noise).
         rng: for the bootstrap (default seeded 0: the same track gives the same answer).
         torso_m: the torso height [m] for the anthropometric floor (module docstring);
             None: no floor.
@@ -132,41 +150,44 @@ def estimate_arm_lengths(camera: Camera, shoulder_in_camera_m: np.ndarray, elbow
     score = np.where(w2 > 0, (r1 + r2) / shoulder[:, 2], np.nan)
 
     sigma_b = pixel_sigma_px * float(np.median(shoulder[w1 > 0, 2])) / (0.5 * (camera.fx_px + camera.fy_px))
+    cap1 = JITTER_CAP * jitter_m(b1, w1)
+    first = fit_envelope(b1, w1, noise_max_m=cap1)
+    b2 = forearm_bounds(camera, shoulder, elbow, wrist, first.length_m)[0]
+    cap2 = JITTER_CAP * jitter_m(b2, w2)
+    second = fit_envelope(b2, w2, noise_max_m=cap2)
 
-    def estimate(idx: np.ndarray) -> tuple[float, float, float, float]:
-        l1 = _weighted_quantile(b1[idx], w1[idx], BOUND_QUANTILE[0]) - BOUND_Z * sigma_b
-        b2, _ = forearm_bounds(camera, shoulder[idx], elbow[idx], wrist[idx], l1)
-        l2 = _weighted_quantile(b2, w2[idx], BOUND_QUANTILE[1]) - BOUND_Z * np.sqrt(2) * sigma_b
-        return l1, l2, _top_median(score[idx], r1[idx], REFERENCE_FRACTION), _top_median(score[idx], r2[idx],
-                                                                                        REFERENCE_FRACTION)
+    def estimate(idx: np.ndarray, replica: bool) -> tuple[float, float, float, float]:
+        l1, l2 = first.length_m, second.length_m
+        if replica:  # a bootstrap replica: both fits again, from the full fits
+            l1 = fit_envelope(b1[idx], w1[idx], first.theta, REFIT_STEPS, cap1).length_m
+            l2 = fit_envelope(forearm_bounds(camera, shoulder[idx], elbow[idx], wrist[idx], l1)[0], w2[idx], second.theta, REFIT_STEPS, cap2).length_m
+        b2i, _ = forearm_bounds(camera, shoulder[idx], elbow[idx], wrist[idx], l1)
+        q2 = _weighted_quantile(b2i, w2[idx], BOUND_QUANTILE[1]) - BOUND_Z * np.sqrt(2) * sigma_b
+        return (l1, l2, _top_median(score[idx], r1[idx], REFERENCE_FRACTION),
+                _top_median(score[idx], r2[idx], REFERENCE_FRACTION), q2)
 
-    point = np.array(estimate(np.arange(n)))
+    point = np.array(estimate(np.arange(n), False))
     block = max(1, int(round(fps)))
     starts = np.arange(0, n, block)
     reps = []
     for _ in range(BOOTSTRAP):
         chosen = rng.choice(starts, size=len(starts))
         idx = np.concatenate([np.arange(s, min(s + block, n)) for s in chosen])
-        reps.append(estimate(idx))
+        reps.append(estimate(idx, True))
     std = np.maximum(np.nanstd(np.array(reps), axis=0), 1e-4)
     out, notes = [], []
-    for k in range(2):  # inverse-variance mean of the bound and reference estimates
-        a, b, sa, sb = point[k], point[k + 2], std[k], std[k + 2]
-        if not np.isfinite(b):
-            value, sd = a, sa
-        else:
-            wa, wb = 1 / sa**2, 1 / sb**2
-            value = (wa * a + wb * b) / (wa + wb)
-            sd = float(np.sqrt(1 / (wa + wb) + (a - b) ** 2 * wa * wb / (wa + wb) ** 2))
+    for k, parts in enumerate(((0, 2), (1, 3, 4) if FOREARM_QUANTILE else (1, 3))):
+        value, sd = _inverse_variance(point[list(parts)], std[list(parts)])
         if torso_m is not None and np.isfinite(torso_m):
             mu = PRIOR_PER_TORSO[k] * torso_m
             sp = PRIOR_SD * mu
-            if value < mu - 2 * sp:  # never tight in this clip: the prior given the bound
+            if value < mu - PRIOR_Z * sp:  # never tight in this clip: the prior given the bound
                 notes.append(f"{('upper arm', 'forearm')[k]} bound {value:.3f} m < prior {mu:.3f} ± {sp:.3f} m: "
                              "prior truncated at the bound")
                 value, sd = _truncated_normal(mu, sp, value)
         out.append((value, sd))
-    method = "sequence: lower-bound quantile + reference frames (paper §4.1), inverse-variance"
+    method = ("sequence: lower-bound envelope (+ forearm quantile) + reference frames (paper §4.1), "
+              "inverse-variance")
     return ArmLengths(float(out[0][0]), float(out[1][0]), float(out[0][1]), float(out[1][1]),
                       method + ("; " + "; ".join(notes) if notes else ""))
 
@@ -179,3 +200,12 @@ def _truncated_normal(mu: float, sd: float, lower: float) -> tuple[float, float]
     phi, tail = exp(-0.5 * a * a) / sqrt(2 * pi), 0.5 * (1 - erf(a / sqrt(2)))
     lam = phi / max(tail, 1e-300)
     return mu + sd * lam, sd * sqrt(max(1 + a * lam - lam * lam, 0.0))
+
+
+def _inverse_variance(values: np.ndarray, sds: np.ndarray) -> tuple[float, float]:
+    """Inverse-variance mean of the finite estimates and its standard deviation, widened
+    by their weighted spread (estimates that disagree say so)."""
+    ok = np.isfinite(values) & np.isfinite(sds)
+    v, w = values[ok], 1.0 / sds[ok] ** 2
+    mean = float(np.sum(w * v) / np.sum(w))
+    return mean, float(np.sqrt(1.0 / np.sum(w) + np.sum(w * (v - mean) ** 2) / np.sum(w)))
