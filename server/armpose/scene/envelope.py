@@ -11,8 +11,8 @@ instead the bounds' distribution above their :data:`TOP_QUANTILE`:
   uniform), so ``m = L cos φ`` has the density ``∝ 1/√(L² − m²)``, peaked at ``L``;
 - convolved with Gaussian noise of σ (fitted: the sharpness of the distribution's upper
   edge);
-- plus a fraction η of outliers (a keypoint jump, a wrong depth) spread evenly over the
-  bounds' range above the threshold;
+- plus a fraction η of outliers (a keypoint jump, a wrong depth) spread evenly over a
+  broad background above the threshold (:data:`OUTLIER_SPAN`);
 
 by maximum likelihood over (L, σ, η), each frame weighted by its confidence, the
 likelihood conditioned on the bound being above the threshold (what lies below is left
@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: The fit uses the bounds above this weighted quantile (tuned on the synthetic scenes
-#: and on the real-motion benchmark's seed 1000).
+#: The fit uses the bounds above this weighted quantile (chosen among 0.5–0.8 on the
+#: synthetic scenes, seeds 100–111, and on the real-motion benchmark's seed 1000).
 TOP_QUANTILE = 0.6
 #: Largest outlier fraction (of the bounds above the threshold) the fit may take.
 MAX_OUTLIERS = 0.4
