@@ -9,8 +9,10 @@ trials, camera setups and arms:
 
 - ORACLE: the candidate closest to the truth (the best any ranking could do);
 - single (top-1 of each frame), greedy (the paper's), viterbi, online5 / online15
-  (fixed-lag Viterbi, final decisions), points (armpose.sequence.points: Viterbi in point
-  space, its acceleration PSD fitted to the other sources' real motion):
+  (fixed-lag Viterbi, final decisions), joint (the joint-space Viterbi): with the prior
+  ranking, viterbi and online are the point-space Viterbi (armpose.sequence.points, its
+  acceleration PSD fitted to the other sources' real motion; armpose.prior.decoder_weights),
+  with the comfort ranking the joint-space one (joint = viterbi there):
 
 mean / median / p95 elbow and wrist error [mm], top-1 rate (chosen = ORACLE slot), how
 often the ORACLE candidate is judged implausible, and the coverage of its 95 %
@@ -33,6 +35,7 @@ import argparse
 import sys
 import time
 from collections import defaultdict
+from dataclasses import replace
 
 import numpy as np
 
@@ -45,9 +48,8 @@ from armpose.realmotion.cameras import VIEWPOINTS, camera_setups
 from armpose.realmotion.evaluate import ArmTruth, choose, score, summary
 from armpose.realmotion.observation import ObservationModel, Observation, observe
 from armpose.realmotion.priors import fit_motion
-from armpose.sequence.points import decode_points
 
-METHODS = ("single", "greedy", "viterbi", "online5", "online15", "points")
+METHODS = ("single", "greedy", "viterbi", "online5", "online15", "joint")
 SIGMAS = (3.0, 5.0, 10.0)
 
 
@@ -177,16 +179,19 @@ SCENES = {"given": given_scene, "estimated": estimated_scene,
 
 
 def rankings(spec) -> dict:
-    """{name: (function(solution, inp, options, source) -> solution, decoder weights)}:
-    ``comfort`` is the solver's own ranking, ``prior`` the re-ranking with the posture
-    prior fitted to every other source (armpose.prior.rerank, armpose.realmotion.priors)."""
+    """{name: (function(solution, inp, options, source) -> solution, function(source) ->
+    decoder weights)}: ``comfort`` is the solver's own ranking (default weights), ``prior``
+    the re-ranking with the posture prior fitted to every other source (armpose.prior.rerank,
+    armpose.realmotion.priors), decoded by the point-space Viterbi whose motion model is
+    fitted to every other source too (armpose.prior.decoder_weights)."""
     from armpose.prior import decoder_weights, rerank
     from armpose.realmotion.priors import fit_prior
 
     def prior(sol, inp, options, source):
         return rerank(spec, sol, inp, options, fit_prior(exclude_source=source))
 
-    return {"comfort": (lambda sol, inp, options, source: sol, None), "prior": (prior, decoder_weights())}
+    return {"comfort": (lambda sol, inp, options, source: sol, lambda source: None),
+            "prior": (prior, lambda source: decoder_weights(motion=fit_motion(exclude_source=source)))}
 
 
 def trials_by_source(names: list[str] | None, data_dir=None) -> dict[str, list[str]]:
@@ -231,11 +236,13 @@ def run(args) -> dict:
                                 continue
                             base = solve_batch(spec, inp, options)
                             truth = ArmTruth(arm.available, arm.elbow_in_camera_m, arm.wrist_in_camera_m)
-                            for rname, (rank, weights) in ranks.items():
+                            for rname, (rank, weights_of) in ranks.items():
                                 sol = rank(base, inp, options, source)
+                                weights = weights_of(source)
                                 for m in METHODS:
-                                    if m == "points":  # point-space Viterbi, motion fitted to the other sources
-                                        slots = decode_points(sol, obs.timestamps_s, fit_motion(exclude_source=source))
+                                    if m == "joint":  # the joint-space Viterbi, for comparison
+                                        joint = None if weights is None else replace(weights, points=None)
+                                        slots = choose(spec, sol, obs.timestamps_s, "viterbi", joint)
                                     else:
                                         slots = choose(spec, sol, obs.timestamps_s, m, weights)
                                     parts[(source, vp, sigma, rname, m)].append(score(sol, truth, slots))
@@ -247,7 +254,6 @@ def run(args) -> dict:
 
 def _head(trial, n: int):
     """The first ``n`` frames of a trial."""
-    from dataclasses import replace
     return replace(trial, time_s=trial.time_s[:n], R_world_body=trial.R_world_body[:n],
                    points_m={k: v[:n] for k, v in trial.points_m.items()})
 

@@ -42,6 +42,7 @@ from armpose.solver.angles import limit_distances
 from armpose.solver.posture import joint_angles
 from armpose.solver.ranking import MARGIN_FLOOR
 from armpose.sequence.costs import DecoderWeights
+from armpose.sequence.points import PointMotionModel
 from armpose.solver.solution import BatchSolution
 
 SIGMA_SEG_CAP_RAD = 0.1  # an angular std beyond this (near tangency) no longer widens the margin
@@ -68,15 +69,18 @@ class PriorRankingOptions:
     uncertainty: SceneUncertainty = field(default_factory=SceneUncertainty)
 
 
-def decoder_weights(base: DecoderWeights | None = None) -> DecoderWeights:
-    """Decoder weights for a re-ranked solution: the unary cost is linear in its parts
-    (limit excess × 1, prior nats × 1, geometry NLL × 1), and the survivor filters' motion model
-    (``process_accel_fraction`` 0.01, ``kalman`` 0.3) tuned on the real-motion tuning
-    split (camera setups and noise of seed 1000, never the reported seed 0; a 2 × 2 grid
-    and four neighbours, docs/REAL_MOTION.md)."""
+def decoder_weights(base: DecoderWeights | None = None, motion: PointMotionModel | None = None) -> DecoderWeights:
+    """Decoder weights for a re-ranked solution: the point-space Viterbi
+    (armpose.sequence.points) with ``motion`` (default ``PointMotionModel()``; the
+    real-motion benchmark passes ``armpose.realmotion.priors.fit_motion(exclude_source=…)``),
+    its unary the re-ranked ``total_cost``. On real motion the joint-space decoder lost to
+    the single-frame ranking on some sources (docs/REAL_MOTION.md, "Decoders"); its weights
+    here are still those tuned for it (unary linear in the re-ranked parts, survivor process
+    noise 0.01 of the acceleration limits, Kalman weight 0.3; seed 1000), used with
+    ``replace(decoder_weights(), points=None)``."""
     w = base or DecoderWeights()
     return replace(w, limit=1.0, comfort=1.0, comfort_squared=0.0, geometry=1.0, kept_miss=0.0,
-                   process_accel_fraction=0.01, kalman=0.3)
+                   process_accel_fraction=0.01, kalman=0.3, points=motion or PointMotionModel())
 
 
 def rerank(spec: ArmModelSpec, solution: BatchSolution, inp: BatchInput, options: SolveOptions,

@@ -7,7 +7,7 @@ import functools
 import numpy as np
 
 from armpose.prior.density import PosturePrior, directions
-from armpose.sequence.points import PointMotionModel, fit_accel_psd
+from armpose.sequence.points import PSD_MARGIN, PointMotionModel, fit_accel_psd
 from armpose.realmotion.trial import MotionTrial, list_trials, load_trial
 
 
@@ -38,7 +38,7 @@ def fit_motion(exclude_source: str | None = None, data_dir: str | None = None) -
     trial found except those of ``exclude_source``: the acceleration PSD of each source
     (median over its trajectories), then the largest over the sources — the filters must
     follow the fastest motion they may meet (a tennis serve, not only a slow abduction),
-    and a PSD too large costs far less than one too small."""
+    and a PSD too large costs far less than one too small; times ``PSD_MARGIN``."""
     by: dict[str, tuple[list, list]] = {}
     for name in list_trials(data_dir):
         trial = load_trial(name, data_dir)
@@ -49,4 +49,4 @@ def fit_motion(exclude_source: str | None = None, data_dir: str | None = None) -
             for joint in ("elbow", "wrist"):
                 positions.append(np.where(trial.available(side)[:, None], trial.point(side, joint), np.nan))
                 times.append(trial.time_s)
-    return PointMotionModel(accel_psd_m2_s3=max(fit_accel_psd(p, t) for p, t in by.values()))
+    return PointMotionModel(accel_psd_m2_s3=PSD_MARGIN * max(fit_accel_psd(p, t) for p, t in by.values()))

@@ -9,7 +9,9 @@ Methods of :func:`decode`:
   solved with ``SolveOptions(covariance=True, keep_wrist_misses=True)``: the candidates'
   covariances tell it how much of the apparent motion is keypoint noise, and the kept
   wrist misses keep the right branch available on frames where noise takes its wrist
-  roots away (the greedy baseline ignores them, as the paper does).
+  roots away (the greedy baseline ignores them, as the paper does). With
+  ``DecoderWeights(points=…)`` it is the point-space Viterbi (:mod:`armpose.sequence.points`)
+  instead, the one for re-ranked real motion (``armpose.prior.decoder_weights``).
 
 :class:`OnlineDecoder` runs the Viterbi decoder on a stream with a fixed lag.
 """
@@ -25,6 +27,7 @@ from armpose.model.spec import ArmModelSpec
 from armpose.sequence.costs import DecoderWeights, MotionCost, candidate_arrays, frames_with_candidates
 from armpose.sequence.greedy import greedy
 from armpose.sequence.online import Decision, OnlineDecoder
+from armpose.sequence.points import decode_points
 from armpose.sequence.viterbi import Lattice
 from armpose.solver.solution import BatchSolution
 
@@ -74,6 +77,8 @@ def decode(spec: ArmModelSpec, solution: BatchSolution, timestamps_s: np.ndarray
         kept = solution.wrist_miss_kept
         paper = replace(solution, valid=solution.valid & ~kept) if kept.any() else solution
         return greedy(frames_with_candidates(paper, t, w), solution.n)
+    if w.points is not None:
+        return decode_points(solution, t, w.points)
     frames = candidate_arrays(solution, t, w)
     lattice = Lattice(MotionCost(spec, w))
     lattice.extend(frames)

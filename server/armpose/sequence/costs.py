@@ -38,6 +38,7 @@ import numpy as np
 from armpose.model.spec import ArmModelSpec
 from armpose.sequence import kernels
 from armpose.sequence.joint_space import BRANCH_SIGNS, aligned_difference, observability, sum_last
+from armpose.sequence.points import PointMotionModel
 from armpose.solver.solution import BatchSolution
 
 
@@ -61,6 +62,12 @@ class DecoderWeights:
         kept_miss: weight of the squared miss, in tolerances, of a kept wrist miss
             (``SolveOptions(keep_wrist_misses=True)``, flag WRIST_MISS_KEPT); 4.5 is the
             Gaussian negative log-likelihood of the miss when the tolerance is 3 σ.
+        points: None (default): the joint-space Viterbi above. A motion model: ``viterbi``
+            and :class:`~armpose.sequence.OnlineDecoder` run the point-space Viterbi
+            (:mod:`armpose.sequence.points`) instead, whose unary is the solution's
+            ``total_cost`` (the weights above are then unused). The real-motion decoder
+            (armpose.prior.decoder_weights): joint angles of real arms sit near the
+            singularities (straight elbow, hanging arm) where joint-space motion misleads.
     """
 
     limit: float = 100.0
@@ -75,6 +82,7 @@ class DecoderWeights:
     process_accel_fraction: float = 0.03
     min_sigma_rad: float = 0.01
     kept_miss: float = 4.5
+    points: PointMotionModel | None = None
 
 
 @dataclass

@@ -9,6 +9,7 @@ import numpy as np
 
 from armpose.model.spec import ArmModelSpec
 from armpose.sequence.costs import DecoderWeights, MotionCost, candidate_arrays
+from armpose.sequence.points import PointDecoder
 from armpose.sequence.viterbi import Lattice
 from armpose.solver.solution import BatchSolution
 
@@ -60,6 +61,8 @@ class OnlineDecoder:
         self._final_upto = 0              # frames [0, _final_upto) are final
         self._last_t: float | None = None
         self._lattice_frame: list[int] = []  # frame number of each lattice entry
+        # DecoderWeights(points=…): the point-space Viterbi streams instead (same contract).
+        self._points = None if self.weights.points is None else PointDecoder(self.weights.points, self.lag)
 
     def push(self, solution: BatchSolution, timestamps_s: np.ndarray) -> list[Decision]:
         """Add a chunk of frames; return provisional decisions for the new frames not
@@ -72,6 +75,11 @@ class OnlineDecoder:
         except InvalidInputError as exc:  # number the frame in the stream, not the chunk
             frame = None if exc.frame is None else first + exc.frame
             raise InvalidInputError(exc.field, exc.reason, frame) from exc
+        if self._points is not None:
+            final = self._points.push(solution, t)
+            self._n += solution.n
+            self._last_t = float(t[-1]) if solution.n else self._last_t
+            return self._point_decisions(final, first)
         block = candidate_arrays(solution, t, self.weights, first_index=first)
         self._lattice.extend(block)            # one vectorised block, then the recursion
         self._lattice_frame.extend(block.index.tolist())
@@ -82,7 +90,19 @@ class OnlineDecoder:
 
     def finish(self) -> list[Decision]:
         """Final decisions for every frame not final yet."""
+        if self._points is not None:
+            return self._point_decisions(self._points.finish(), None)
         return self._decide(self._n, self._n, provisional=False)
+
+    def _point_decisions(self, final: dict[int, int], first_new: int | None) -> list[Decision]:
+        """The point-space decoder's final decisions, then (after a push, with a lag) the
+        provisional ones of the new frames not final yet."""
+        out = [Decision(i, s, True) for i, s in sorted(final.items())]
+        if first_new is not None and self.lag > 0:
+            dec = self._points
+            path = dec.provisional()
+            out += [Decision(i, path.get(i, -1), False) for i in range(max(first_new, dec.next_final), dec.n)]
+        return out
 
     def _open_paths(self) -> tuple[int, np.ndarray]:
         """Lattice position of the first not-yet-final frame, and the best paths (16, W)

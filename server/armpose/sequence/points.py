@@ -36,11 +36,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from armpose.errors import InvalidInputError
 from armpose.solver.solution import BatchSolution
 
 SLOTS = 4
 MEASUREMENT_FLOOR_M = 0.002   # added to every candidate's std (a covariance of 0 is not believed)
 START_SPEED_M_S = 1.5         # std of the unknown velocity when a track starts [m/s]
+# The filters' PSD is this many times the one fitted to true trajectories (fit_accel_psd):
+# real acceleration comes in bursts, and the candidates carry keypoint offsets and scene
+# errors that the per-frame covariances do not model; with the fitted PSD alone the
+# filters reject the true branch's turns (tuned with the defaults of PointMotionModel on
+# the real-motion tuning split, seed 1000, σ 3, 5, 10: ×5 … ×80 tried, docs/REAL_MOTION.md).
+PSD_MARGIN = 40.0
 
 
 @dataclass(frozen=True)
@@ -48,9 +55,16 @@ class PointMotionModel:
     """Parameters of :class:`PointDecoder`.
 
     Attributes:
-        accel_psd_m2_s3: white-noise acceleration PSD per axis [m²/s³] (see :func:`fit_accel_psd`).
-        weight_unary: weight of the solution's total cost per frame.
-        outlier_nats: motion cost cap per frame (a worse fit is an outlier frame).
+        accel_psd_m2_s3: white-noise acceleration PSD per axis [m²/s³]: :data:`PSD_MARGIN` ×
+            :func:`fit_accel_psd` of real motion (default: × the wheelchair racing's 29.9,
+            the fastest committed source).
+        weight_unary: weight of the solution's total cost per frame (2, tuned with
+            ``PSD_MARGIN``; 1, 3, 4 tried: the motion evidence counts half, plausibly
+            because keypoint offsets and scene errors are correlated over frames, which
+            the filters take as independent).
+        outlier_nats: motion cost cap per frame (a worse fit is an outlier frame); it also
+            bounds what a jump to the other branch costs, so it must not be so low that
+            jumping is cheaper than following the branch through a turn.
         change_of_variables: subtract ½ log det R (the likelihood of the pixels rather
             than of the points); off, a candidate whose points are poorly determined
             pays for it through log det S.
@@ -59,9 +73,9 @@ class PointMotionModel:
             grow with the frame rate while the motion evidence does not.
     """
 
-    accel_psd_m2_s3: float = 20.0
-    weight_unary: float = 1.0
-    outlier_nats: float = 12.0
+    accel_psd_m2_s3: float = 1200.0
+    weight_unary: float = 2.0
+    outlier_nats: float = 50.0
     change_of_variables: bool = True
     unary_rate_hz: float = 0.0
 
@@ -102,7 +116,6 @@ class PointDecoder:
         self.frames: list[int] = []                 # frame number of each lattice entry
         self.t_last: float | None = None
         self.n = 0
-        self.final: dict[int, int] = {}
         self._next_final = 0
 
     def _start(self, z: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -157,7 +170,8 @@ class PointDecoder:
         cov_e = solution.elbow_covariance_m2
         cov_w = solution.wrist_covariance_m2
         if cov_e is None or cov_w is None:
-            raise ValueError("PointDecoder needs covariances (SolveOptions(covariance=True))")
+            raise InvalidInputError("solution", "the point-space decoder needs covariances "
+                                    "(SolveOptions(covariance=True))")
         floor = MEASUREMENT_FLOOR_M**2 * np.eye(3)
         for i in range(solution.n):
             frame = self.n + i
@@ -179,26 +193,54 @@ class PointDecoder:
         self.n += solution.n
         return self._finalise(self.n - self.lag)
 
-    def _trace(self, depth: int) -> dict[int, int]:
-        """``{frame: slot}`` of the best path's last ``depth`` lattice frames."""
-        s = int(np.argmin(self.cost))
-        out = {}
-        for k in range(len(self.frames) - 1, max(len(self.frames) - depth, 0) - 1, -1):
-            out[self.frames[k]] = s
-            s = int(self.back[k][s])
+    def _paths(self, depth: int) -> np.ndarray:
+        """Slots (4, depth) of each survivor's path over the last ``depth`` lattice frames,
+        oldest first."""
+        depth = min(depth, len(self.frames))
+        out = np.empty((SLOTS, depth), np.int64)
+        s = np.arange(SLOTS)
+        for col, k in zip(range(depth - 1, -1, -1), range(len(self.frames) - 1, -1, -1)):
+            out[:, col] = s
+            s = self.back[k][s]
         return out
 
+    def _open(self) -> tuple[int, np.ndarray]:
+        """Lattice position of the first frame not final, and every survivor's path (4, W)
+        over the W open lattice frames."""
+        first = int(np.searchsorted(self.frames, self._next_final))
+        return first, self._paths(len(self.frames) - first)
+
     def _finalise(self, upto: int) -> dict[int, int]:
-        """Make frames [first not final, upto) final."""
+        """Make frames [first not final, upto) final: the best survivor's path. The
+        survivors are then pruned to those through its last final slot, so later
+        decisions continue that path (one survivor per slot and frame: a path through a
+        (frame, slot) has one history), and the lattice forgets what precedes it."""
         first = self._next_final
         if upto <= first:
             return {}
-        depth = len(self.frames) - int(np.searchsorted(self.frames, first))
-        path = self._trace(depth) if self.frames else {}
+        lo, paths = self._open()
+        best = int(np.argmin(self.cost))
+        path = dict(zip(self.frames[lo:], paths[best].tolist())) if paths.size else {}
         new = {frame: path.get(frame, -1) for frame in range(first, upto)}
-        self.final.update(new)
         self._next_final = upto
+        last = int(np.searchsorted(self.frames, upto)) - 1 - lo    # last newly final lattice frame
+        if last >= 0:
+            self.cost = np.where(paths[:, last] == paths[best, last], self.cost, np.inf)
+            drop = lo + last                                       # keep it: the trace ends there
+            del self.back[:drop], self.frames[:drop]
         return new
+
+    @property
+    def next_final(self) -> int:
+        """The first frame not final yet."""
+        return self._next_final
+
+    def provisional(self) -> dict[int, int]:
+        """``{frame: slot}`` of the best path over the frames not final yet (may change)."""
+        lo, paths = self._open()
+        if not paths.size:
+            return {}
+        return dict(zip(self.frames[lo:], paths[int(np.argmin(self.cost))].tolist()))
 
     def finish(self) -> dict[int, int]:
         """Final decisions for every remaining frame."""
