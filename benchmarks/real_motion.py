@@ -14,8 +14,9 @@ trials, camera setups and arms:
 
 mean / median / p95 elbow and wrist error [mm], top-1 rate (chosen = ORACLE slot), how
 often the ORACLE candidate is judged implausible, and the coverage of its 95 %
-ellipsoids. Each ranking is reported: ``comfort`` (the solver's own cost) and ``prior``
-(the posture prior fitted leave-one-source-out, armpose.realmotion.prior).
+ellipsoids. Each ranking is reported: ``comfort`` (the solver's own cost), ``prior``
+(the posture prior fitted leave-one-source-out, armpose.realmotion.prior) and ``adapted``
+(that prior adapted to each sequence's confident frames, armpose.prior.adapt).
 
 Usage::
 
@@ -179,14 +180,19 @@ SCENES = {"given": given_scene, "estimated": estimated_scene,
 def rankings(spec) -> dict:
     """{name: (function(solution, inp, options, source) -> solution, decoder weights)}:
     ``comfort`` is the solver's own ranking, ``prior`` the re-ranking with the posture
-    prior fitted to every other source (armpose.prior.rerank, armpose.realmotion.priors)."""
-    from armpose.prior import decoder_weights, rerank
+    prior fitted to every other source (armpose.prior.rerank, armpose.realmotion.priors),
+    ``adapted`` the same prior adapted to the sequence (armpose.prior.rerank_adapted)."""
+    from armpose.prior import decoder_weights, rerank, rerank_adapted
     from armpose.realmotion.priors import fit_prior
 
     def prior(sol, inp, options, source):
         return rerank(spec, sol, inp, options, fit_prior(exclude_source=source))
 
-    return {"comfort": (lambda sol, inp, options, source: sol, None), "prior": (prior, decoder_weights())}
+    def adapted(sol, inp, options, source):
+        return rerank_adapted(spec, sol, inp, options, fit_prior(exclude_source=source))
+
+    return {"comfort": (lambda sol, inp, options, source: sol, None), "prior": (prior, decoder_weights()),
+            "adapted": (adapted, decoder_weights())}
 
 
 def trials_by_source(names: list[str] | None, data_dir=None) -> dict[str, list[str]]:
@@ -322,7 +328,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--setups", type=int, default=None, help="camera setups per viewpoint (default 2; quick 1)")
     p.add_argument("--viewpoints", type=str, default=",".join(VIEWPOINTS), help="comma-separated classes")
     p.add_argument("--sources", type=str, default=None, help="comma-separated source ids (default all found)")
-    p.add_argument("--rankings", type=str, default="comfort,prior", help="comma-separated: comfort, prior")
+    p.add_argument("--rankings", type=str, default="comfort,prior,adapted",
+                   help="comma-separated: comfort, prior, adapted")
     p.add_argument("--seed", type=int, default=0, help="seed of the camera setups and observations")
     p.add_argument("--markdown", type=str, default=None, help="also write the tables as markdown here")
     p.add_argument("--page", type=str, default=None,

@@ -24,7 +24,11 @@ BASE = [str(EXAMPLE / "keypoints"), "--camera-file", str(EXAMPLE / "camera.yaml"
 
 def test_run_track_recovers_the_arms(spec):
     track, truth = synthetic_body_track(np.random.default_rng(5), spec, n_frames=150, sigma_px=2.0, swap_rate=0.02)
-    result = run_track(track, truth.camera, TrackOptions(hints=SceneHints(shoulder_width_m=0.36)))
+    # The synthetic gestures are drawn around the comfort posture (armpose.synthetic), so
+    # this checks the geometry with the ranking they were drawn for; the real-motion ranking
+    # is checked on real motion (tests/test_prior_rankings.py).
+    options = TrackOptions(hints=SceneHints(shoulder_width_m=0.36), ranking="comfort")
+    result = run_track(track, truth.camera, options)
     for side, arm in result.arms.items():
         elbow, wrist, q = arm.chosen_points()
         assert (arm.chosen >= 0).all() and np.isfinite(q).all()

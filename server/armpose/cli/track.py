@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from armpose.errors import InvalidInputError
+from armpose.prior.rankings import RANKINGS
 from armpose.scene import SceneHints
 from armpose.scene.types import SIDES
 from armpose.sequence import METHODS
@@ -31,6 +32,9 @@ def register(sub) -> None:
     p.add_argument("--save-profile", help="write the estimated subject profile here (TOML or JSON)")
     p.add_argument("--sides", default="right,left", help="arms to solve (default right,left)")
     p.add_argument("--method", choices=METHODS, default="viterbi", help="sequence decoder (default viterbi)")
+    p.add_argument("--ranking", choices=RANKINGS, default="adapted",
+                   help="candidate ranking: the shipped posture prior adapted to the clip (default), "
+                        "the prior alone, or the paper's comfort posture (docs/REAL_MOTION.md)")
     p.add_argument("--sigma-px", type=float, help="keypoint noise for the solver [px] (default: estimated)")
     frames = p.add_mutually_exclusive_group()
     frames.add_argument("--images", help="folder of the frames' images to draw on (sorted by name)")
@@ -80,7 +84,7 @@ def run(args) -> int:
         ids = [t.person_id for t in tracks]
         raise InvalidInputError("--person", f"the files hold {len(tracks)} people (ids {ids}): choose one")
     track = tracks[0]
-    options = TrackOptions(hints=_hints(args), sides=_sides(args.sides), method=args.method,
+    options = TrackOptions(hints=_hints(args), sides=_sides(args.sides), method=args.method, ranking=args.ranking,
                            pixel_sigma_px=args.sigma_px, progress=not args.quiet)
     images = None
     if args.images:

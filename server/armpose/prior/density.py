@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -43,12 +44,16 @@ def log_vmf_norm(kappa: float) -> float:
     return float(np.log(kappa) - np.log(2.0 * np.pi) - kappa - np.log1p(-np.exp(-2.0 * kappa)))
 
 
+def to_model_torso(points_in_torso_m: np.ndarray, side: str) -> np.ndarray:
+    """Points (..., 3) of an arm's own torso frame in the model's (a left arm mirrored) [m]."""
+    p = np.asarray(points_in_torso_m, float)
+    return p * MIRROR_LEFT if side == "left" else p
+
+
 def directions(elbow_in_torso_m: np.ndarray, wrist_in_torso_m: np.ndarray, side: str = "right"):
     """Unit upper-arm and forearm directions (..., 3) in the model's torso frame from
     points in the arm's own torso frame (origin at the shoulder) [m]."""
-    e, w = np.asarray(elbow_in_torso_m, float), np.asarray(wrist_in_torso_m, float)
-    if side == "left":
-        e, w = e * MIRROR_LEFT, w * MIRROR_LEFT
+    e, w = to_model_torso(elbow_in_torso_m, side), to_model_torso(wrist_in_torso_m, side)
     with np.errstate(invalid="ignore", divide="ignore"):
         u = e / np.linalg.norm(e, axis=-1, keepdims=True)
         f = (w - e) / np.linalg.norm(w - e, axis=-1, keepdims=True)
@@ -191,6 +196,24 @@ class PosturePrior:
                     best, best_ll = (ku, kf), float(np.mean(lls))
         return cls(*pack(names), best[0], best[1], floor, tuple(names), relative)
 
+    def with_postures(self, u: np.ndarray, f: np.ndarray, weight: float) -> "PosturePrior":
+        """This prior mixed with kernels (same bandwidths) at the postures ``u``, ``f``
+        (K, 3) (torso-frame directions, as :meth:`log_density` takes them):
+        ``(1 − weight) · self + weight · KDE(u, f)``, the floor unchanged. Rows with NaN are
+        dropped; with none left the prior is returned as it is."""
+        u, f = np.asarray(u, float), np.asarray(f, float)
+        ok = np.isfinite(u).all(axis=1) & np.isfinite(f).all(axis=1)
+        if not ok.any() or weight <= 0.0:
+            return self
+        if not 0.0 < weight < 1.0:
+            raise InvalidInputError("weight", f"must be in [0, 1), got {weight}")
+        u, f = u[ok], f[ok]
+        fore = forearm_in_upper_arm(u, f) if self.relative else f
+        log_w = np.concatenate([self.log_weight + np.log1p(-weight), np.full(len(u), np.log(weight / len(u)))])
+        return PosturePrior(np.concatenate([self.upper, u]), np.concatenate([self.fore, fore]), log_w,
+                            self.kappa_upper, self.kappa_fore, self.floor, self.sources + ("sequence",),
+                            self.relative)
+
     def save(self, path: str | Path) -> None:
         """Write as ``.npz`` (float32 directions)."""
         np.savez_compressed(path, upper=self.upper.astype(np.float32), fore=self.fore.astype(np.float32),
@@ -205,3 +228,11 @@ class PosturePrior:
             return cls(z["upper"].astype(float), z["fore"].astype(float), z["log_weight"].astype(float),
                        float(z["kappas"][0]), float(z["kappas"][1]), float(z["floor"]),
                        tuple(str(s) for s in z["sources"]), bool(z["relative"]))
+
+
+@functools.lru_cache(maxsize=1)
+def default_prior() -> PosturePrior:
+    """The prior shipped with ArmPose: fitted to every committed real-motion trial
+    (package data written by ``tools/fit_prior.py``)."""
+    with resources.as_file(resources.files("armpose.prior") / "data" / "posture_prior.npz") as path:
+        return PosturePrior.load(path)

@@ -14,7 +14,8 @@ returns a new :class:`~armpose.solver.solution.BatchSolution` with the same cand
     near-straight elbow that noise bends 15° "past 0°" (flexion 345°) is 15° from its
     limit, inside a margin of that size: it costs 0 and stays plausible;
   - ``comfort`` holds the **prior** cost instead: ``log p_max − log p(u, f)`` [nats]
-    (armpose.prior.density);
+    (armpose.prior.density), plus a fixed cost where the elbow or the wrist would be
+    inside the trunk or the head (armpose.prior.collision);
   - ``geometry``: ½ (miss / σ_miss)² per ray, the Gaussian negative log-likelihood of a
     ray passing ``miss`` metres outside its sphere when the keypoint is off by σ_miss =
     √((σ Z / f)² + offset² + σ_length² + σ_shoulder²) at the joint's depth Z;
@@ -36,7 +37,8 @@ import numpy as np
 
 from armpose.solver.inputs import BatchInput, SolveOptions
 from armpose.model.spec import ArmModelSpec
-from armpose.prior.density import PosturePrior, directions
+from armpose.prior.collision import BodyObstacles, collision_cost
+from armpose.prior.density import PosturePrior, directions, to_model_torso
 from armpose.prior.scene_noise import SceneUncertainty, total_covariances
 from armpose.solver.angles import limit_distances
 from armpose.solver.posture import joint_angles
@@ -58,6 +60,8 @@ class PriorRankingOptions:
         limit_margin_sigmas: joint-limit margin in angular standard deviations.
         miss_tolerance_sigmas: a miss beyond this many σ_miss is implausible.
         uncertainty: the inputs' uncertainties (armpose.prior.scene_noise).
+        obstacles: the trunk and head a candidate may not enter (armpose.prior.collision);
+            None: no such cost.
     """
 
     weight_limit: float = 10.0
@@ -66,6 +70,7 @@ class PriorRankingOptions:
     limit_margin_sigmas: float = 3.0
     miss_tolerance_sigmas: float = 3.0
     uncertainty: SceneUncertainty = field(default_factory=SceneUncertainty)
+    obstacles: BodyObstacles | None = field(default_factory=BodyObstacles)
 
 
 def decoder_weights(base: DecoderWeights | None = None) -> DecoderWeights:
@@ -105,7 +110,11 @@ def rerank(spec: ArmModelSpec, solution: BatchSolution, inp: BatchInput, options
     safe_f = np.where(valid[..., None], fore_dir, [0.0, -1.0, 0.0])
     branch, q, dist, excess, within = noise_aware_branches(spec, safe_u, safe_u + safe_f, sig1, sig2,
                                                            ropts.limit_margin_sigmas)
-    prior_cost = np.where(valid, prior.cost(safe_u, safe_f), 0.0)
+    prior_cost = prior.cost(safe_u, safe_f)
+    if ropts.obstacles is not None:
+        prior_cost = prior_cost + collision_cost(to_model_torso(solution.elbow_in_torso_m, inp.side),
+                                                 to_model_torso(solution.wrist_in_torso_m, inp.side), ropts.obstacles)
+    prior_cost = np.where(valid, prior_cost, 0.0)
     # Geometry: misses against the keypoint noise at the joint's depth.
     base_var = u.keypoint_offset_m**2 + u.upper_arm_m**2 + u.shoulder_m**2
     s_e = np.sqrt((options.pixel_sigma_px * solution.elbow_in_camera_m[..., 2] / focal) ** 2 + base_var)

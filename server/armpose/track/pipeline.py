@@ -15,6 +15,7 @@ from armpose.errors import InvalidInputError
 from armpose.solver.inputs import BatchInput, SolveOptions
 from armpose.scene import SceneEstimate, SceneHints, camera_geometry, estimate_scene
 from armpose.scene.types import SIDES
+from armpose.prior.rankings import apply_ranking, check_ranking
 from armpose.sequence import METHODS, decode
 from armpose.solver.solution import BatchSolution
 from armpose.track.reasons import frame_reasons
@@ -28,6 +29,8 @@ class TrackOptions:
         hints: what is known of the scene (:class:`armpose.scene.SceneHints`).
         sides: the arms to solve, of ``("right", "left")``.
         method: the sequence decoder (``"viterbi"``, ``"greedy"`` or ``"single"``).
+        ranking: how candidates are scored before decoding (armpose.prior.rankings:
+            ``"adapted"``, ``"prior"`` or the paper's ``"comfort"``).
         pixel_sigma_px: keypoint noise for the solver [px]; None: the scene's estimate
             (at least 1 px).
         min_confidence: keypoints below it are not solved (LOW_CONFIDENCE) [0, 1].
@@ -38,6 +41,7 @@ class TrackOptions:
     hints: SceneHints = field(default_factory=SceneHints)
     sides: tuple[str, ...] = SIDES
     method: str = "viterbi"
+    ranking: str = "adapted"
     pixel_sigma_px: float | None = None
     min_confidence: float = 0.05
     model: str | None = None
@@ -49,6 +53,7 @@ class TrackOptions:
             raise InvalidInputError("options.sides", f"must be a non-empty subset of {SIDES}, got {self.sides!r}")
         if self.method not in METHODS:
             raise InvalidInputError("options.method", f"must be one of {METHODS}, got {self.method!r}")
+        check_ranking(self.ranking, "options.ranking")
         if self.pixel_sigma_px is not None and not (np.isfinite(self.pixel_sigma_px) and self.pixel_sigma_px > 0):
             raise InvalidInputError("options.pixel_sigma_px", f"must be > 0, got {self.pixel_sigma_px!r}")
         if not 0 <= self.min_confidence <= 1:
@@ -154,7 +159,8 @@ def run_track(track: BodyTrack, calibrated_camera, options: TrackOptions | None 
     for side in options.sides:
         inp = arm_input(scene, side, geometry.camera)
         solution = solver.solve_arrays(inp, solve_options)
-        chosen = decode(solver.spec, solution, times, options.method)
+        solution, weights = apply_ranking(solver.spec, solution, inp, solve_options, options.ranking)
+        chosen = decode(solver.spec, solution, times, options.method, weights)
         arms[side] = ArmTrack(inp, solution, chosen, frame_reasons(inp, solution, chosen, solve_options))
         if bar is not None:
             bar.update(1)
