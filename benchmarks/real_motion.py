@@ -43,7 +43,7 @@ from armpose.model.spec import load_model
 from armpose.realmotion import list_trials, load_trial
 from armpose.realmotion.cameras import VIEWPOINTS, camera_setups
 from armpose.realmotion.evaluate import ArmTruth, choose, score, summary
-from armpose.realmotion.observation import ObservationModel, Observation, observe
+from armpose.realmotion.observation import ObservationModel, Observation, arm_events, observe
 from armpose.realmotion.priors import fit_motion
 from armpose.sequence.points import decode_points
 
@@ -214,9 +214,11 @@ def run(args) -> dict:
             trial = load_trial(trial_name)
             if args.quick:
                 trial = _head(trial, 400)
+            within = {}
             for side in trial.arms:  # how often the truth itself is within the model's limits
                 ok = trial.available(side)
-                TRUTH_WITHIN[source].append(trial.joint_angles(spec, side).within_limits[ok])
+                within[side] = trial.joint_angles(spec, side).within_limits
+                TRUTH_WITHIN[source].append(within[side][ok])
             for vp in args.viewpoints:
                 for k, setup in enumerate(camera_setups(vp, args.setups, args.seed)):
                     for sigma in args.sigmas:
@@ -230,7 +232,8 @@ def run(args) -> dict:
                                 SKIPPED[trial_name] = str(exc)
                                 continue
                             base = solve_batch(spec, inp, options)
-                            truth = ArmTruth(arm.available, arm.elbow_in_camera_m, arm.wrist_in_camera_m)
+                            truth = ArmTruth(arm.available, arm.elbow_in_camera_m, arm.wrist_in_camera_m,
+                                             arm_events(obs, side), within[side])
                             for rname, (rank, weights) in ranks.items():
                                 sol = rank(base, inp, options, source)
                                 for m in METHODS:
@@ -252,13 +255,13 @@ def _head(trial, n: int):
                    points_m={k: v[:n] for k, v in trial.points_m.items()})
 
 
-COLUMNS = ("elbow mean/med/p95", "wrist mean/med/p95", "top-1", "closest impl.", "cov. e/w", "frames")
+COLUMNS = ("elbow mean/med/p95", "wrist mean/med/p95", "top-1", "closest impl. clean/all", "cov. e/w", "frames")
 
 
 def _cells(r: dict) -> list[str]:
     return [f"{r['elbow_mean_mm']:.0f}/{r['elbow_median_mm']:.0f}/{r['elbow_p95_mm']:.0f}",
             f"{r['wrist_mean_mm']:.0f}/{r['wrist_median_mm']:.0f}/{r['wrist_p95_mm']:.0f}",
-            f"{100 * r['top1']:.1f}%", f"{100 * r['closest_implausible']:.1f}%",
+            f"{100 * r['top1']:.1f}%", f"{100 * r['closest_implausible_clean']:.1f}/{100 * r['closest_implausible']:.1f}%",
             f"{100 * r['elbow_coverage']:.0f}/{100 * r['wrist_coverage']:.0f}%", f"{r['frames']:.0f}"]
 
 
@@ -284,22 +287,37 @@ def targets(results: dict, sigma: float = 5.0) -> list[list[str]]:
             pooled[(source, rname)].setdefault(m, []).append(r)
     rows = []
     for (source, rname), by_method in pooled.items():
-        def mean(m, k):
+        def mean(m, k):  # frame-weighted; a rate over a class of frames is weighted by that class's frames
             rs = by_method[m]
-            return float(np.average([r[k] for r in rs], weights=[r["frames"] for r in rs]))
+            share = k.split("closest_implausible_", 1)[1] + "_share" if k.startswith("closest_implausible_") else None
+            w = np.array([r["frames"] * (r[share] if share else 1.0) for r in rs])
+            v = np.array([r[k] for r in rs])
+            ok = np.isfinite(v) & (w > 0)
+            return float(np.average(v[ok], weights=w[ok])) if ok.any() else np.nan
         oracle = 0.5 * (mean("viterbi", "oracle_elbow_mean_mm") + mean("viterbi", "oracle_wrist_mean_mm"))
         vit = 0.5 * (mean("viterbi", "elbow_mean_mm") + mean("viterbi", "wrist_mean_mm"))
         single = 0.5 * (mean("single", "elbow_mean_mm") + mean("single", "wrist_mean_mm"))
         within = np.concatenate(TRUTH_WITHIN[source]).mean() if TRUTH_WITHIN.get(source) else np.nan
         rows.append([source, rname, f"{100 * within:.1f}%", f"{oracle:.0f}", f"{vit / oracle:.2f} ({'ok' if vit <= 1.10 * oracle else 'no'})",
                      f"{single / oracle:.2f} ({'ok' if single <= 1.25 * oracle else 'no'})",
+                     f"{100 * mean('viterbi', 'closest_implausible_clean'):.1f}%",
                      f"{100 * mean('viterbi', 'closest_implausible'):.1f}%",
+                     " / ".join(f"{100 * mean('viterbi', k + '_share'):.1f}% "
+                                f"({100 * _nan0(mean('viterbi', 'closest_implausible_' + k)):.0f}%)"
+                                for k in ("event", "truth_out")),
                      f"{100 * mean('viterbi', 'elbow_coverage'):.0f}% / {100 * mean('viterbi', 'wrist_coverage'):.0f}%"])
     return rows
 
 
 TARGET_HEAD = ["source", "ranking", "truth within limits", "ORACLE mm", "viterbi/ORACLE (≤ 1.10)", "single/ORACLE (≤ 1.25)",
-               "closest impl. (< 1 %)", "95 % cov. e / w (90–98 %)"]
+               "closest impl. clean (< 1 %)", "closest impl. all", "frames: events / truth out (impl. there)",
+               "95 % cov. e / w (90–98 %)"]
+
+
+def _nan0(x: float) -> float:
+    return 0.0 if not np.isfinite(x) else x
+
+
 HEAD = ["source", "view", "σ px", "ranking", "method", *COLUMNS]
 
 
@@ -342,10 +360,16 @@ def main(argv: list[str] | None = None) -> int:
     except (InvalidInputError, SceneNotAvailable, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    rows, trows = table_rows(results), targets(results)
+    rows = table_rows(results)
+    trows = targets(results) if 5.0 in args.sigmas else []
+    other = {s: targets(results, s) for s in args.sigmas if s != 5.0}
     print(text_table(HEAD, rows))
-    print("\ntargets at σ = 5 px (pooled over viewpoints):")
-    print(text_table(TARGET_HEAD, trows))
+    if trows:
+        print("\ntargets at σ = 5 px (pooled over viewpoints):")
+        print(text_table(TARGET_HEAD, trows))
+    for s, srows_s in other.items():
+        print(f"\nthe same at σ = {s:g} px:")
+        print(text_table(TARGET_HEAD, srows_s))
     srows = scene_rows()
     if srows:
         print("\nthe estimated scene against the truth:")
@@ -356,8 +380,9 @@ def main(argv: list[str] | None = None) -> int:
     command = "python benchmarks/real_motion.py " + " ".join(argv if argv is not None else sys.argv[1:])
     text = (f"`{command.strip()}` — scene {args.scene}; σ {args.sigmas}; {args.setups} camera setup(s) per "
             f"viewpoint; seed {args.seed}; trials: {', '.join(list_trials())}.\n\n"
-            "Targets at σ = 5 px, pooled over viewpoints:\n\n" + markdown_table(TARGET_HEAD, trows) + "\n\n"
-            "All rows (errors in mm as mean/median/p95; ORACLE = the candidate closest to the truth; "
+            + ("Targets at σ = 5 px, pooled over viewpoints:\n\n" + markdown_table(TARGET_HEAD, trows) + "\n\n" if trows else "")
+            + "".join(f"The same at σ = {s:g} px:\n\n" + markdown_table(TARGET_HEAD, r) + "\n\n" for s, r in other.items())
+            + "All rows (errors in mm as mean/median/p95; ORACLE = the candidate closest to the truth; "
             "cov. = the ORACLE candidate's 95 % ellipsoids holding the truth):\n\n"
             + markdown_table(HEAD, rows) + "\n"
             + ("\nThe estimated scene against the truth (torso: rotation angle; lengths: |estimate − truth|):\n\n"

@@ -10,8 +10,7 @@ import pytest
 from armpose.model.spec import load_model
 from armpose.prior import PosturePrior, SceneUncertainty, rerank
 from armpose.prior.density import directions, log_vmf_norm
-from armpose.prior.rerank import noise_aware_branches
-from armpose.prior.scene_noise import total_covariances
+from armpose.prior.scene_noise import joint_covariance
 from armpose.realmotion import load_trial
 from armpose.realmotion.cameras import camera_setups
 from armpose.realmotion.evaluate import ArmTruth, oracle
@@ -100,52 +99,36 @@ def test_samples_mirror_the_left_arm():
     np.testing.assert_allclose(np.linalg.norm(u_left, axis=1), 1.0, atol=1e-6)
 
 
-def test_noise_aware_limits_keep_a_slightly_hyperextended_elbow(spec):
-    """An arm bent ~5° "past straight" (no IK branch within the limits: flexion wrapped
-    to ~355° or the humeral rotation out of range) is out by that much without noise, and
-    inside a noise margin of 3 × 0.05 rad: it costs nothing and stays plausible."""
-    elbow = np.array([0.0, -0.3, 0.0])
-    found = 0
-    for azimuth in np.radians(np.arange(0.0, 360.0, 15.0)):
-        bend = np.radians(5.0)
-        side = np.array([np.cos(azimuth), 0.0, np.sin(azimuth)])
-        wrist = elbow + 0.25 * (np.cos(bend) * np.array([0.0, -1.0, 0.0]) + np.sin(bend) * side)
-        _, _, _, excess0, within0 = noise_aware_branches(spec, elbow, wrist, 0.0, 0.0, 3.0)
-        if excess0 <= np.radians(1.0):
-            continue  # some branch is inside the limits already
-        found += 1
-        assert excess0 < np.radians(10.0) and not within0
-        _, _, dist, excess, within = noise_aware_branches(spec, elbow, wrist, 0.025, 0.025, 3.0)
-        assert excess == 0.0 and within and dist.max() > 0
-    assert found >= 3, found
-
-
-def test_total_covariance_radial_term_matches_finite_differences():
-    """The scene part of the elbow's covariance: moving l1 or the shoulder moves the ray's
-    root along the ray by δλ = (l1 δl1 + (E − P1)·δP1) / (d·(E − P1))."""
+def test_joint_covariance_scene_term_matches_finite_differences():
+    """The scene part of the (elbow, wrist) covariance: moving l1, l2 or the shoulder moves
+    each ray's root along its ray, the wrist's also through the elbow (δλ shared), so the
+    two points are correlated; finite differences of the two ray–sphere roots agree."""
     P1 = np.array([0.1, -0.2, 2.5])
     d = P1 + np.array([0.2, 0.1, 0.0])  # passes 0.22 m from the shoulder: two roots
     d /= np.linalg.norm(d)
-    l1 = 0.3
+    l1, l2 = 0.3, 0.25
 
-    def root(P, length):
-        b = d @ P
-        return b - np.sqrt(b * b - P @ P + length**2)  # near root
+    def near(ray, centre, length):
+        b = ray @ centre
+        return b - np.sqrt(b * b - centre @ centre + length**2)
 
-    lam = root(P1, l1)
-    E = lam * d
-    inc = abs(d @ (E - P1)) / l1
+    E0 = near(d, P1, l1) * d
+    W_guess = E0 + l2 * np.array([0.0, 0.6, -0.8])
+    d_w = W_guess / np.linalg.norm(W_guess)
+
+    def points(x):  # x = (δl1, δl2, δP1 (3)) -> (E, W) (6,)
+        E = near(d, P1 + x[2:], l1 + x[0]) * d
+        return np.concatenate([E, near(d_w, E, l2 + x[1]) * d_w])
+
     h = 1e-6
-    dl = (root(P1, l1 + h) - root(P1, l1 - h)) / (2 * h)
-    dP = np.array([(root(P1 + h * e, l1) - root(P1 - h * e, l1)) / (2 * h) for e in np.eye(3)])
-    u = SceneUncertainty(keypoint_offset_m=0.0, upper_arm_m=0.007, forearm_m=0.0, shoulder_m=0.011)
-    var_fd = dl**2 * u.upper_arm_m**2 + np.sum(dP**2) * u.shoulder_m**2
-    zero = np.zeros((3, 3))
-    W = E + 0.25 * np.array([0.0, 1.0, 0.0])
-    cov_e, _ = total_covariances(zero, zero, E, W, np.array(inc), np.array(0.5), np.array(l1), 1.0, 1400.0, u)
-    along = d @ cov_e @ d
-    assert along == pytest.approx(var_fd, rel=1e-4)
-    np.testing.assert_allclose(cov_e, along * np.outer(d, d), atol=1e-15)  # the scene part lies along the ray
+    jac = np.stack([(points(h * e) - points(-h * e)) / (2 * h) for e in np.eye(5)], axis=1)  # (6, 5)
+    u = SceneUncertainty(elbow_offset_m=0.0, wrist_offset_m=0.0, upper_arm_m=0.007, forearm_m=0.006, shoulder_m=0.011)
+    cov_fd = jac @ np.diag([u.upper_arm_m**2, u.forearm_m**2] + [u.shoulder_m**2] * 3) @ jac.T
+    E, W = points(np.zeros(5))[:3], points(np.zeros(5))[3:]
+    zero = np.zeros((3, 4))
+    cov = joint_covariance(zero, zero, E, W, P1, np.array(l1), np.array(l2), 1.0, 1400.0, u)
+    np.testing.assert_allclose(cov, cov_fd, rtol=1e-4, atol=1e-12)
+    assert abs(cov[0:3, 3:6]).max() > 1e-5  # the elbow and the wrist move together
 
 
 def test_rerank_explains_its_costs(spec, box_lift_prior):

@@ -8,11 +8,12 @@ returns a new :class:`~armpose.solver.solution.BatchSolution` with the same cand
 - cost parts, still four and still returned with every candidate:
 
   - ``limit``: Σ_j max(0, d_j − m_j) [rad]: how far joint j is beyond its limit (d_j)
-    *beyond the noise margin* m_j = ``limit_margin_sigmas`` × the joint's angular std
-    from the candidate's total covariance (armpose.prior.scene_noise; θ1 and θ3 divided
-    by the sine of the angle that makes them unobservable, as in armpose.solver.ranking.angular_margins). A
-    near-straight elbow that noise bends 15° "past 0°" (flexion 345°) is 15° from its
-    limit, inside a margin of that size: it costs 0 and stays plausible;
+    *beyond the noise margin* m_j = ``limit_margin_sigmas`` × the joint angle's standard
+    deviation, propagated to first order from the candidate's (elbow, wrist) covariance
+    with every input's noise (armpose.prior.scene_noise, armpose.prior.angle_noise; near
+    the θ1 / θ3 singularities it grows without bound, so an undetermined joint is never
+    "beyond" its limit). A near-straight elbow that noise bends 5° "past 0°" (flexion
+    355°) is inside a margin of that size: it costs 0 and stays plausible;
   - ``comfort`` holds the **prior** cost instead: ``log p_max − log p(u, f)`` [nats]
     (armpose.prior.density);
   - ``geometry``: ½ (miss / σ_miss)² per ray, the Gaussian negative log-likelihood of a
@@ -23,7 +24,10 @@ returns a new :class:`~armpose.solver.solution.BatchSolution` with the same cand
 - ``total = w_limit · limit + w_prior · prior + w_geometry · geometry``; ``order`` sorted by it;
 - ``plausible``: every joint within its margin and each ray's miss below
   ``miss_tolerance_sigmas`` σ_miss;
-- covariances replaced by the total ones (pixel noise, keypoint offset, lengths, shoulder).
+- covariances replaced by the total ones (pixel noise, keypoint offsets, lengths, shoulder).
+
+:func:`plausibility` returns every quantity the verdict is made of (per-joint margins and
+excesses, misses in σ_miss) for diagnostics (benchmarks/rerank_diagnostics.py).
 
 Decode such a solution with :func:`decoder_weights` (the unary cost is ``total``).
 """
@@ -37,14 +41,16 @@ import numpy as np
 from armpose.solver.inputs import BatchInput, SolveOptions
 from armpose.model.spec import ArmModelSpec
 from armpose.prior.density import PosturePrior, directions
-from armpose.prior.scene_noise import SceneUncertainty, total_covariances
+from armpose.prior.angle_noise import angle_sigmas, to_torso
+from armpose.prior.scene_noise import SceneUncertainty, joint_covariance
 from armpose.solver.angles import limit_distances
+from armpose.solver.frames import MIRROR_LEFT, to_model_torso
+from armpose.solver.kernel import kernel_rotations
 from armpose.solver.posture import joint_angles
-from armpose.solver.ranking import MARGIN_FLOOR
 from armpose.sequence.costs import DecoderWeights
 from armpose.solver.solution import BatchSolution
+from armpose.solver.uncertainty import point_jacobians
 
-SIGMA_SEG_CAP_RAD = 0.1  # an angular std beyond this (near tangency) no longer widens the margin
 
 
 @dataclass(frozen=True)
@@ -79,81 +85,86 @@ def decoder_weights(base: DecoderWeights | None = None) -> DecoderWeights:
                    process_accel_fraction=0.01, kalman=0.3)
 
 
-def rerank(spec: ArmModelSpec, solution: BatchSolution, inp: BatchInput, options: SolveOptions,
-           prior: PosturePrior, ropts: PriorRankingOptions = PriorRankingOptions()) -> BatchSolution:
-    """The candidates of ``solution`` (solved from ``inp`` with ``options``, covariance on)
-    re-ranked as described in the module doc. Weights are folded into the parts' sum only."""
+def plausibility(spec: ArmModelSpec, solution: BatchSolution, inp: BatchInput, options: SolveOptions,
+                 ropts: PriorRankingOptions = PriorRankingOptions()) -> dict[str, np.ndarray]:
+    """What :func:`rerank` judges a candidate's plausibility by (``solution`` as solved, covariance on).
+
+    Returns a dict of (N, 4, ...) arrays: ``elbow_cov_m2``, ``wrist_cov_m2`` (..., 3, 3) the
+    total covariances [m²]; ``branch``, ``q_rad`` (..., 4), ``dist_rad`` (..., 4) the chosen IK
+    branch, its angles and limit distances; ``margin_rad`` (..., 4) each joint's noise
+    margin; ``over_rad`` (..., 4) = max(0, dist − margin); ``excess_rad`` their sum;
+    ``within``; ``elbow_sigma_m``, ``wrist_sigma_m`` the σ_miss of each ray [m] and
+    ``elbow_miss_sigmas``, ``wrist_miss_sigmas`` the misses in those units.
+    """
     if solution.elbow_covariance_m2 is None or solution.wrist_covariance_m2 is None:
         raise ValueError("rerank needs a solution solved with SolveOptions(covariance=True)")
     u = ropts.uncertainty
     valid = solution.valid
     focal = 0.5 * (inp.camera.fx_px + inp.camera.fy_px)
-    l1 = inp.upper_arm_m[:, None]
-    cov_e, cov_w = total_covariances(
-        np.nan_to_num(solution.elbow_covariance_m2), np.nan_to_num(solution.wrist_covariance_m2),
-        solution.elbow_in_camera_m, solution.wrist_in_camera_m, solution.elbow_incidence, solution.wrist_incidence,
-        l1, options.pixel_sigma_px, focal, u)
-    cov_e[~valid], cov_w[~valid] = 0.0, 0.0
-    # Angular noise of each segment's direction [rad], capped near tangency.
-    tr_e = np.trace(cov_e, axis1=-2, axis2=-1)
-    tr_w = np.trace(cov_w, axis1=-2, axis2=-1)
-    l2 = inp.forearm_m[:, None]
-    sig1 = np.minimum(np.sqrt(np.maximum(tr_e, 0)) / l1, SIGMA_SEG_CAP_RAD)
-    sig2 = np.minimum(np.sqrt(np.maximum(tr_e + tr_w, 0)) / l2, SIGMA_SEG_CAP_RAD)
+    l1, l2 = inp.upper_arm_m[:, None], inp.forearm_m[:, None]
+    jac_e, jac_w = point_jacobians(spec, inp, options, solution)
+    cov = joint_covariance(jac_e, jac_w, solution.elbow_in_camera_m, solution.wrist_in_camera_m,
+                           inp.shoulder_in_camera_m[:, None], l1, l2, options.pixel_sigma_px, focal, u)
+    cov[~valid] = 0.0
+    # Each joint angle's std from the points' covariance in the model's torso frame.
+    R_torso_camera, _ = kernel_rotations(inp.R_camera_body, inp.side, spec)
+    mirror = MIRROR_LEFT if inp.side == "left" else np.ones(3)
+    elbow_t = to_model_torso(solution.elbow_in_torso_m, inp.side)
+    wrist_t = to_model_torso(solution.wrist_in_torso_m, inp.side)
+    safe_e = np.where(valid[..., None], elbow_t, [0.0, -0.3, 0.0])
+    safe_w = np.where(valid[..., None], wrist_t, [0.0, -0.55, 0.0])
+    sig_q = angle_sigmas(spec, safe_e, safe_w, to_torso(cov, R_torso_camera[:, None], mirror))
     up_dir, fore_dir = directions(solution.elbow_in_torso_m, solution.wrist_in_torso_m, inp.side)
     safe_u = np.where(valid[..., None], up_dir, [0.0, -1.0, 0.0])
     safe_f = np.where(valid[..., None], fore_dir, [0.0, -1.0, 0.0])
-    branch, q, dist, excess, within = noise_aware_branches(spec, safe_u, safe_u + safe_f, sig1, sig2,
-                                                           ropts.limit_margin_sigmas)
-    prior_cost = np.where(valid, prior.cost(safe_u, safe_f), 0.0)
+    out = _branches(spec, safe_e, safe_w, np.minimum(ropts.limit_margin_sigmas * sig_q, np.pi))
     # Geometry: misses against the keypoint noise at the joint's depth.
-    base_var = u.keypoint_offset_m**2 + u.upper_arm_m**2 + u.shoulder_m**2
+    base_var = u.elbow_offset_m**2 + u.upper_arm_m**2 + u.shoulder_m**2
     s_e = np.sqrt((options.pixel_sigma_px * solution.elbow_in_camera_m[..., 2] / focal) ** 2 + base_var)
     s_w = np.sqrt((options.pixel_sigma_px * solution.wrist_in_camera_m[..., 2] / focal) ** 2 + base_var
                   + u.forearm_m**2)
-    geometry = 0.5 * (solution.elbow_miss_m / s_e) ** 2 + 0.5 * (solution.wrist_miss_m / s_w) ** 2
+    out.update(elbow_cov_m2=cov[..., :3, :3].copy(), wrist_cov_m2=cov[..., 3:, 3:].copy(), sigma_q_rad=sig_q,
+               elbow_sigma_m=s_e, wrist_sigma_m=s_w,
+               elbow_miss_sigmas=solution.elbow_miss_m / s_e, wrist_miss_sigmas=solution.wrist_miss_m / s_w,
+               up_dir=safe_u, fore_dir=safe_f)
+    return out
+
+
+def rerank(spec: ArmModelSpec, solution: BatchSolution, inp: BatchInput, options: SolveOptions,
+           prior: PosturePrior, ropts: PriorRankingOptions = PriorRankingOptions()) -> BatchSolution:
+    """The candidates of ``solution`` (solved from ``inp`` with ``options``, covariance on)
+    re-ranked as described in the module doc. Weights are folded into the parts' sum only."""
+    valid = solution.valid
+    p = plausibility(spec, solution, inp, options, ropts)
+    excess = p["excess_rad"]
+    prior_cost = np.where(valid, prior.cost(p["up_dir"], p["fore_dir"]), 0.0)
+    geometry = 0.5 * p["elbow_miss_sigmas"] ** 2 + 0.5 * p["wrist_miss_sigmas"] ** 2
     total = ropts.weight_limit * excess + ropts.weight_prior * prior_cost + ropts.weight_geometry * geometry
     total = np.where(valid, total, np.inf)
-    plausible = valid & within & (solution.elbow_miss_m <= ropts.miss_tolerance_sigmas * s_e) \
-        & (solution.wrist_miss_m <= ropts.miss_tolerance_sigmas * s_w)
+    tol = ropts.miss_tolerance_sigmas
+    plausible = valid & p["within"] & (p["elbow_miss_sigmas"] <= tol) & (p["wrist_miss_sigmas"] <= tol)
     order = np.argsort(total, axis=1, kind="stable").astype(np.int8)
     order = np.where(np.take_along_axis(valid, order.astype(np.intp), axis=1), order, -1).astype(np.int8)
     cost = np.stack([np.where(valid, excess, 0.0), prior_cost, np.where(valid, geometry, 0.0),
                      np.zeros_like(prior_cost)], axis=-1)
-    return replace(solution, joint_angles_rad=np.where(valid[..., None], q, 0.0),
-                   ik_branch=np.where(valid, branch, 0).astype(np.int8),
-                   limit_distance_rad=np.where(valid[..., None], dist, 0.0),
+    return replace(solution, joint_angles_rad=np.where(valid[..., None], p["q_rad"], 0.0),
+                   ik_branch=np.where(valid, p["branch"], 0).astype(np.int8),
+                   limit_distance_rad=np.where(valid[..., None], p["dist_rad"], 0.0),
                    cost=cost, total_cost=np.where(valid, total, 0.0), plausible=plausible, order=order,
-                   count=valid.sum(axis=1).astype(np.int8), elbow_covariance_m2=cov_e, wrist_covariance_m2=cov_w)
+                   count=valid.sum(axis=1).astype(np.int8), elbow_covariance_m2=p["elbow_cov_m2"],
+                   wrist_covariance_m2=p["wrist_cov_m2"])
 
 
-def noise_aware_branches(spec: ArmModelSpec, elbow_in_model_torso: np.ndarray, wrist_in_model_torso: np.ndarray,
-                         sigma_upper_rad: np.ndarray, sigma_fore_rad: np.ndarray, sigmas: float):
-    """IK branch per posture chosen by the limit distance beyond noise margins.
-
-    Args:
-        elbow_in_model_torso, wrist_in_model_torso: (..., 3) points in the model's torso
-            frame (any scale: only directions matter).
-        sigma_upper_rad, sigma_fore_rad: (...) angular std of each segment's direction [rad].
-        sigmas: margin in standard deviations.
-
-    Returns:
-        branch (...), q (..., 4) [rad], limit distance (..., 4) [rad], excess (...) =
-        Σ_j max(0, d_j − m_j) [rad], within (...) every d_j ≤ m_j. Margins as the solver's
-        ``ranking.angular_margins``: m1 / sin θ2, m1, (m1 + m2) / sin θ4, m1 + m2
-        (sines floored at ``MARGIN_FLOOR``).
-    """
-    angles = joint_angles(spec, elbow_in_model_torso, wrist_in_model_torso, side="right")
-    branches = angles.branches                                               # (..., 4 branches, 4 joints)
-    dist = limit_distances(branches, spec.lower_rad, spec.upper_rad)
-    theta = branches[..., 0, :] + spec.theta_offset_rad
-    sin_polar = np.maximum(np.abs(np.sin(theta[..., 1])), MARGIN_FLOOR)
-    sin_flexion = np.maximum(np.abs(np.sin(theta[..., 3])), MARGIN_FLOOR)
-    m1, m2 = sigmas * np.asarray(sigma_upper_rad), sigmas * np.asarray(sigma_fore_rad)
-    margins = np.stack([m1 / sin_polar, m1, (m1 + m2) / sin_flexion, m1 + m2], axis=-1)[..., None, :]
-    over = np.maximum(dist - margins, 0.0)
+def _branches(spec: ArmModelSpec, elbow_in_model_torso: np.ndarray, wrist_in_model_torso: np.ndarray,
+              margins_rad: np.ndarray) -> dict[str, np.ndarray]:
+    """The IK branch with the least limit distance beyond the per-joint ``margins_rad``
+    (..., 4) [rad]; its angles, limit distances, margins and excess (see :func:`plausibility`)."""
+    branches = joint_angles(spec, elbow_in_model_torso, wrist_in_model_torso, side="right").branches
+    dist = limit_distances(branches, spec.lower_rad, spec.upper_rad)         # (..., 4 branches, 4 joints)
+    over = np.maximum(dist - margins_rad[..., None, :], 0.0)
     key = over.sum(-1) + 1e-3 * dist.sum(-1)          # beyond the margins first, then plain distance
     branch = np.argmin(key, axis=-1)
     take = lambda a: np.take_along_axis(a, branch[..., None, None], axis=-2)[..., 0, :]  # noqa: E731
     excess = take(over).sum(-1)
-    return branch, take(branches), take(dist), excess, excess <= 0.0
+    return {"branch": branch, "q_rad": take(branches), "dist_rad": take(dist), "margin_rad": margins_rad,
+            "over_rad": take(over), "excess_rad": excess, "within": excess <= 0.0}

@@ -55,11 +55,16 @@ def choose(spec: ArmModelSpec, solution: BatchSolution, timestamps_s: np.ndarray
 
 @dataclass
 class ArmTruth:
-    """Truth of one arm over N frames: ``known`` (N,), elbow and wrist (N, 3) [m], camera frame."""
+    """Truth of one arm over N frames: ``known`` (N,), elbow and wrist (N, 3) [m], camera
+    frame; optionally ``event`` (N,) the observation itself is wrong there (an outlier or
+    swapped labels, armpose.realmotion.observation.arm_events) and ``within_limits`` (N,)
+    the true posture is inside the model's joint limits."""
 
     known: np.ndarray
     elbow_m: np.ndarray
     wrist_m: np.ndarray
+    event: np.ndarray | None = None
+    within_limits: np.ndarray | None = None
 
 
 @dataclass
@@ -71,7 +76,8 @@ class Scored:
         top1: (M,) chosen == ORACLE; closest_implausible: (M,) the ORACLE candidate is
         implausible; oracle_elbow_m, oracle_wrist_m: (M,) the ORACLE candidate's errors;
         elbow_covered, wrist_covered: (M,) the truth is inside the ORACLE candidate's 95 %
-        ellipsoid (NaN without covariances).
+        ellipsoid (NaN without covariances); event, truth_out: (M,) the frame's
+        observation is wrong / the true posture is outside the limits (False when unknown).
     """
 
     elbow_error_m: np.ndarray
@@ -82,6 +88,8 @@ class Scored:
     oracle_wrist_m: np.ndarray
     elbow_covered: np.ndarray
     wrist_covered: np.ndarray
+    event: np.ndarray
+    truth_out: np.ndarray
 
 
 def oracle(solution: BatchSolution, truth: ArmTruth) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -128,7 +136,9 @@ def score(solution: BatchSolution, truth: ArmTruth, slots: np.ndarray) -> Scored
         top1=has & (chosen == ob), closest_implausible=~solution.plausible[rows, ob],
         oracle_elbow_m=e[rows, ob], oracle_wrist_m=w[rows, ob],
         elbow_covered=covered(cov_e, solution.elbow_in_camera_m[rows, ob] - truth.elbow_m[rows]),
-        wrist_covered=covered(cov_w, solution.wrist_in_camera_m[rows, ob] - truth.wrist_m[rows]))
+        wrist_covered=covered(cov_w, solution.wrist_in_camera_m[rows, ob] - truth.wrist_m[rows]),
+        event=np.zeros(rows.size, bool) if truth.event is None else truth.event[rows].astype(bool),
+        truth_out=np.zeros(rows.size, bool) if truth.within_limits is None else ~truth.within_limits[rows].astype(bool))
 
 
 def summary(parts: list[Scored]) -> dict[str, float]:
@@ -146,5 +156,10 @@ def summary(parts: list[Scored]) -> dict[str, float]:
         out[f"{joint}_coverage"] = float(np.nanmean(cov)) if np.isfinite(cov).any() else np.nan
     out["top1"] = float(cat["top1"].mean()) if cat["top1"].size else np.nan
     out["closest_implausible"] = float(cat["closest_implausible"].mean()) if cat["top1"].size else np.nan
+    # Split by what the frame is: clean, the observation wrong (event), the truth beyond the limits.
+    clean = ~cat["event"] & ~cat["truth_out"]
+    for name, mask in (("clean", clean), ("event", cat["event"]), ("truth_out", cat["truth_out"] & ~cat["event"])):
+        out[f"{name}_share"] = float(mask.mean()) if mask.size else np.nan
+        out[f"closest_implausible_{name}"] = float(cat["closest_implausible"][mask].mean()) if mask.any() else np.nan
     out["answered"] = float(np.isfinite(cat["elbow_error_m"]).mean()) if cat["top1"].size else np.nan
     return out

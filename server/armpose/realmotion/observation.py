@@ -145,6 +145,13 @@ class Observation:
             np.where(ok[:, None, None], rot, np.eye(3)), np.where(ok, conf_e, 0.0), np.where(ok, conf_w, 0.0), side)
 
 
+def arm_events(obs: "Observation", side: str) -> np.ndarray:
+    """(N,) frames whose observation of the ``side`` arm is itself wrong: its elbow or wrist
+    keypoint (as labelled) is an outlier, or the arm labels are swapped."""
+    own = obs.outlier[:, [TRACK_JOINTS.index(f"{side}_{j}") for j in ("elbow", "wrist")]].any(axis=1)
+    return obs.swapped | own
+
+
 def _ou(rng: np.random.Generator, dt_s: np.ndarray, sd: float, tau_s: float, shape: tuple) -> np.ndarray:
     """Ornstein–Uhlenbeck samples (N, *shape): stationary std ``sd``, correlation time ``tau_s``."""
     n = dt_s.shape[0] + 1
