@@ -134,6 +134,7 @@ def observation_line(obs, side: str, r: dict, name: str) -> str:
     clean = ~r["event"]
     return (f"  {name:40s} l1 {1e3 * (arm.given_upper_arm_m - arm.upper_arm_m):+5.1f} l2 "
             f"{1e3 * (arm.given_forearm_m - arm.forearm_m):+5.1f} mm, shoulder bias {np.round(bias).astype(int)} mm;"
+            f" clean closest implausible {100 * np.mean(~r['plausible'][clean & ~r['truth_out']]):4.1f} %,"
             f" cov e/w {100 * np.mean(r['d2_e'][clean] <= CHI2_3_95):3.0f}/{100 * np.mean(r['d2_w'][clean] <= CHI2_3_95):3.0f} %,"
             f" radial z e mean {np.mean(r['z_radial_e'][clean]):+.2f} sd {np.std(r['z_radial_e'][clean]):.2f},"
             f" w mean {np.mean(r['z_radial_w'][clean]):+.2f} sd {np.std(r['z_radial_w'][clean]):.2f}")
