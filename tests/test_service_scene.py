@@ -58,7 +58,7 @@ def test_track_body_with_extrinsics_and_measured_lengths(client, body):  # noqa:
     (lambda kw: kw.update(height_m=-1.0), "hints.height_m"),
     (lambda kw: kw.update(height_m=1.7, shoulder_width_m=0.4), "hints.shoulder_width_m"),
     (lambda kw: kw.update(joints=["left_shoulder"] + list(kw["joints"][1:])), "body.joints"),
-    (lambda kw: kw.update(method="best"), "options.method"),
+    (lambda kw: kw.update(method="best"), "method"),
     (lambda kw: kw.update(R_camera_world=np.eye(3)[:2], t_camera_world_m=np.zeros(3)), "camera_pose.r_camera_world"),
 ])
 def test_track_body_bad_input_names_the_field(client, body, change, field):  # noqa: F811

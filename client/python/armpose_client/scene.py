@@ -54,14 +54,25 @@ class BodyTrackResult:
     arms: dict[str, ArmTrackResult]
 
 
-def track_body(client, camera, joints, points_px, confidence, timestamps_s=None, *, height_m=None,
-               shoulder_width_m=None, depth_m=None, reference_frame=None, pixel_sigma_px=None, fps=None,
-               up_in_camera=None, R_camera_world=None, t_camera_world_m=None, up_in_world=None, on_floor=False,
-               lengths_m=None, sides=("right", "left"), method="viterbi", timeout_s=None) -> BodyTrackResult:
-    """Send one person's keypoints (``points_px`` (N, J, 2) [px], NaN where absent;
-    ``confidence`` (N, J); ``joints``: the J canonical names) and what is known; return
-    the server's scene estimate and arm postures. ``lengths_m``: side -> (upper arm,
-    forearm) [m] when measured. Raises :class:`armpose_client.ArmPoseRpcError`."""
+def track_body(client, camera, joints, points_px, confidence, timestamps_s=None, *, timeout_s=None,
+               **hints) -> BodyTrackResult:
+    """Send one person's keypoints and what is known (arguments: :func:`track_body_request`);
+    return the server's scene estimate and arm postures. Raises
+    :class:`armpose_client.ArmPoseRpcError`."""
+    request = track_body_request(camera, joints, points_px, confidence, timestamps_s, **hints)
+    reply = client._call(scene_grpc.ArmPoseSceneStub(client.channel).TrackBody, request, timeout_s)
+    return from_proto(reply)
+
+
+def track_body_request(camera, joints, points_px, confidence, timestamps_s=None, *, height_m=None,
+                       shoulder_width_m=None, depth_m=None, reference_frame=None, pixel_sigma_px=None, fps=None,
+                       up_in_camera=None, R_camera_world=None, t_camera_world_m=None, up_in_world=None,
+                       on_floor=False, lengths_m=None, sides=("right", "left"),
+                       method="viterbi") -> scene_pb.TrackBodyRequest:
+    """The ``TrackBodyRequest`` of one person's keypoints (``points_px`` (N, J, 2) [px], NaN
+    where absent; ``confidence`` (N, J); ``joints``: the J canonical names) and what is
+    known (``lengths_m``: side -> (upper arm, forearm) [m] when measured; the rest as in
+    ``SceneHints`` / ``CameraPose`` of scene_service.proto)."""
     points = np.asarray(points_px, dtype=float)
     n = points.shape[0]
     body = scene_pb.BodyKeypoints(joints=list(joints), frame_count=n, points_px=points.ravel().tolist(),
@@ -82,8 +93,7 @@ def track_body(client, camera, joints, points_px, confidence, timestamps_s=None,
             r_camera_world=np.asarray(R_camera_world, float).ravel().tolist(),
             t_camera_world_m=np.asarray(t_camera_world_m, float).ravel().tolist(),
             up_in_world=[] if up_in_world is None else list(map(float, up_in_world))))
-    reply = client._call(scene_grpc.ArmPoseSceneStub(client.channel).TrackBody, request, timeout_s)
-    return from_proto(reply)
+    return request
 
 
 def from_proto(reply: scene_pb.TrackBodyResponse) -> BodyTrackResult:

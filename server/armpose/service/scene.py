@@ -19,6 +19,7 @@ from armpose.body2d import BodyTrack
 from armpose.errors import InvalidInputError
 from armpose.scene import SceneHints
 from armpose.scene.swaps import PAIRS
+from armpose.sequence import METHODS
 from armpose.service.messages import camera_from_proto
 from armpose.service.requests import parse
 from armpose.service.status import ResourceLimitError
@@ -105,9 +106,12 @@ def options_from_request(request) -> TrackOptions:
         if value not in SIDE_NAMES:
             raise InvalidInputError(f"sides[{k}]", f"must be ARM_SIDE_RIGHT or ARM_SIDE_LEFT, got {value}")
         sides.append(SIDE_NAMES[value])
+    method = request.method or "viterbi"
+    if method not in METHODS:  # the request's own field name, not TrackOptions'
+        raise InvalidInputError("method", f"must be one of {METHODS} (or empty), got {method!r}")
     _, up_in_world = camera_pose_from_proto(request)
     return TrackOptions(hints=hints_from_proto(request.hints, up_in_world), sides=tuple(sides) or ("right", "left"),
-                        method=request.method or "viterbi")
+                        method=method)
 
 
 def result_to_proto(result: TrackResult) -> pb.TrackBodyResponse:
@@ -151,7 +155,13 @@ class SceneServicer:
             raise InvalidInputError("body", "is required")
         calibrated, _ = camera_pose_from_proto(request)
         track = track_from_proto(request.body, self.max_frames)
-        return result_to_proto(run_track(track, calibrated, options_from_request(request), solver=self.arm))
+        try:
+            result = run_track(track, calibrated, options_from_request(request), solver=self.arm)
+        except InvalidInputError as exc:  # the scene names the track's fields; the request calls it body
+            if exc.field.split(".")[0] != "track":
+                raise
+            raise InvalidInputError("body" + exc.field[len("track"):], exc.reason, exc.frame) from exc
+        return result_to_proto(result)
 
     async def TrackBody(self, data: bytes, context):  # noqa: N802 (gRPC method name)
         request = parse(pb.TrackBodyRequest, data)
