@@ -4,7 +4,8 @@
 #   .ci/test-clients.sh            # from anywhere; exits non-zero on any failure
 #
 # Steps: native deps (.ci/install-native-deps.sh), shared vectors up to date
-# (tools/gen_vectors.py --check), `armpose serve --host 127.0.0.1 --port 0` (port read
+# (tools/gen_vectors.py --check; tools/gen_track_vectors.py --check: the TrackBody
+# vectors' answers recomputed within their tolerances), `armpose serve --host 127.0.0.1 --port 0` (port read
 # from its log), wait for grpc.health.v1 SERVING, C++ configure/build/ctest, Go
 # generated code up to date (gen.sh + git diff), build/vet/test, both example programs
 # once, then the consumer checks from outside the tree (tests/consumers/): the C++ client
@@ -247,6 +248,7 @@ if [ "${ARMPOSE_SKIP_NATIVE_DEPS:-0}" != 1 ]; then
   step "native deps" .ci/install-native-deps.sh || { log "cannot install the native deps"; exit 1; }
 fi
 step "vectors up to date" "$PY" tools/gen_vectors.py --check
+step "TrackBody vectors up to date" "$PY" tools/gen_track_vectors.py --check
 if [ -z "${ARMPOSE_SERVER:-}" ]; then
   step "start server" start_server server ARMPOSE_SERVER || exit 1
 fi

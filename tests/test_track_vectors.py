@@ -134,6 +134,7 @@ def test_the_comparison_sees_a_wrong_side_frame_or_rotation():
         "shoulders": dict(answer, arms=[dict(a, shoulder_in_camera_m=b["shoulder_in_camera_m"])
                                         for a, b in zip(answer["arms"], answer["arms"][::-1])]),
         "transposed": dict(answer, r_camera_body=np.transpose(r, (0, 2, 1))),
+        "one entry": dict(answer, r_camera_body=r + np.where(np.arange(r.size).reshape(r.shape) == 37, 1e-3, 0.0)),
         "frame shift": dict(answer, arms=[dict(a, elbow_in_camera_m=np.roll(a["elbow_in_camera_m"], 1, axis=0))
                                           for a in answer["arms"]]),
         "length": dict(answer, arms=[dict(answer["arms"][0], upper_arm_m=answer["arms"][0]["upper_arm_m"] + 1e-3),

@@ -86,8 +86,9 @@ def expected_of(answer: dict) -> dict:
 
 
 def rotation_angle_deg(a: np.ndarray, b: np.ndarray) -> float:
-    """Angle of the rotation between a and b [deg]."""
-    return math.degrees(math.acos(min(1.0, max(-1.0, (float(np.trace(a.T @ b)) - 1) / 2))))
+    """The distance of two rotations as an angle [deg]: ``|a - b|_F / sqrt(2)`` [rad] (=
+    2 sin(θ/2) ≈ θ for the rotation θ between them; a norm, so any entry's change counts)."""
+    return math.degrees(float(np.linalg.norm(np.asarray(a) - np.asarray(b))) / math.sqrt(2))
 
 
 def compare(vector: dict, answer: dict) -> list[str]:
