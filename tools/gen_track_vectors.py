@@ -240,7 +240,7 @@ def build_vectors() -> list[dict]:
     out = []
     track, truth = _person(21, 40, sigma_px=1.0, swap_rate=0.05, yaw_amplitude_deg=30.0, yaw_offset_deg=10.0)
     out.append(track_vector(
-        "turning_width_hint", "40 frames at 30 fps, the torso turning 10-25 deg, 1 px noise, left/right "
+        "turning_width_hint", "40 frames at 30 fps, the torso turning from 10 to 39 deg, 1 px noise, left/right "
         "label swaps, both arms, the shoulder width given (0.36 m), Viterbi", ["width", "swaps", "both_arms"],
         _request(track, truth, shoulder_width_m=0.36), truth))
     base = _request(track, truth)  # the bad-input vectors edit a short copy of it
@@ -254,7 +254,7 @@ def build_vectors() -> list[dict]:
     _drop(track, [15], "right_elbow", confidence=0.02)
     _drop(track, slice(20, 26), "nose")
     out.append(track_vector(
-        "extrinsics_on_floor_missing_keypoints", "36 frames, the camera's pose given (level, 0.9 m above the "
+        "extrinsics_on_floor_missing_keypoints", "36 frames, the torso turning from -15 to +4 deg, the camera's pose given (level, 0.9 m above the "
         "floor), the body height (1.81 m) on the floor; left wrist absent in frames 8-11 (NaN, confidence 0), "
         "right elbow at confidence 0.02 in frame 15, nose absent in frames 20-25; greedy decoder",
         ["extrinsics", "height", "on_floor", "missing_keypoints", "low_confidence"],
@@ -265,11 +265,12 @@ def build_vectors() -> list[dict]:
 
     cam = CoreCamera(fx_px=1100.0, fy_px=1105.0, cx_px=640.0, cy_px=360.0, distortion=(-0.12, 0.05, 0.0, 0.0, 0.0),
                      width_px=1280, height_px=720)
-    track, truth = _person(23, 30, camera=cam, sigma_px=0.5, yaw_amplitude_deg=25.0, yaw_offset_deg=5.0,
+    track, truth = _person(23, 30, camera=cam, fps=25.0, sigma_px=0.5, yaw_amplitude_deg=25.0, yaw_offset_deg=5.0,
                            depth_m=3.0)
     joints = ["right_shoulder", "left_shoulder", "right_elbow", "right_wrist", "right_hip", "left_hip"]
     out.append(track_vector(
-        "right_arm_lengths_depth_distorted", "30 frames without timestamps (fps 25), a distorted 1280x720 "
+        "right_arm_lengths_depth_distorted", "30 frames without timestamps (fps 25), the torso turning from 5 to 28 "
+        "deg, a distorted 1280x720 "
         "camera, six joints sent (no nose, neck, mid_hip, left elbow and wrist), both arms' measured lengths, "
         "the right arm alone solved, the shoulder-midpoint depth 3.0 m at frame 0, the keypoint sigma given "
         "(0.5 px), single-frame decoder",
