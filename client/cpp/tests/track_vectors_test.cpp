@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <iostream>
 #include <string>
 #include <vector>
 
@@ -30,11 +31,10 @@ std::string TrackVectorsDir() {
 std::vector<std::string> TrackNames() {
   std::vector<std::string> out;
   try {
-    for (const auto& e : armpose::LoadJsonFile(TrackVectorsDir() + "/index.json").at("vectors")) {
-      out.push_back(e.at("name").get<std::string>());
-    }
-  } catch (const std::exception&) {
-    // no vectors: TrackBodyVectorsAreThere fails
+    const json index = armpose::LoadJsonFile(TrackVectorsDir() + "/index.json");  // kept: the loop reads into it
+    for (const auto& e : index.at("vectors")) out.push_back(e.at("name").get<std::string>());
+  } catch (const std::exception& e) {
+    std::cerr << "TrackBody vectors: " << e.what() << "\n";  // TrackBodyVectorsAreThere fails
   }
   return out;
 }
