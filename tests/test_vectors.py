@@ -11,14 +11,12 @@ from __future__ import annotations
 
 import importlib.util
 import json
-import math
 from pathlib import Path
 
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 VECTORS = REPO / "tests" / "vectors"
-TOL = 1e-12
 
 
 def _load_generator():
@@ -36,27 +34,7 @@ def fresh() -> dict[str, dict]:
     return {v["name"]: v for v in gen.build_vectors()}
 
 
-def _diff(a, b, path: str, out: list[str]) -> None:
-    """Append to ``out`` every place where the stored ``a`` and fresh ``b`` differ."""
-    if isinstance(a, bool) or isinstance(b, bool) or isinstance(a, str) or isinstance(b, str) or a is None or b is None:
-        if a != b:
-            out.append(f"{path}: stored {a!r} != fresh {b!r}")
-    elif isinstance(a, (int, float)) and isinstance(b, (int, float)):
-        if not math.isclose(a, b, rel_tol=TOL, abs_tol=TOL):
-            out.append(f"{path}: stored {a!r} != fresh {b!r} (|Δ| = {abs(a - b):.3g} > {TOL})")
-    elif isinstance(a, list) and isinstance(b, list):
-        if len(a) != len(b):
-            out.append(f"{path}: stored length {len(a)} != fresh length {len(b)}")
-        for i, (x, y) in enumerate(zip(a, b)):
-            _diff(x, y, f"{path}[{i}]", out)
-    elif isinstance(a, dict) and isinstance(b, dict):
-        for k in sorted(set(a) | set(b)):
-            if k not in a or k not in b:
-                out.append(f"{path}.{k}: only in {'stored' if k in a else 'fresh'}")
-            else:
-                _diff(a[k], b[k], f"{path}.{k}", out)
-    else:
-        out.append(f"{path}: stored {type(a).__name__} != fresh {type(b).__name__}")
+_diff = gen.differences
 
 
 def test_count_and_index(fresh):

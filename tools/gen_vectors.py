@@ -545,6 +545,34 @@ def write_vectors(out_dir: Path, vectors: list[dict]) -> None:
     (out_dir / "index.json").write_text(json.dumps(index_of(vectors), indent=1) + "\n", encoding="utf-8")
 
 
+CHECK_TOL = 1e-12
+
+
+def differences(a, b, path: str, out: list[str]) -> None:
+    """Append to ``out`` every place where the stored ``a`` and fresh ``b`` differ: numbers
+    beyond :data:`CHECK_TOL` (absolute, or relative for large values), anything else at all.
+    Bytes are not compared: the last digit of a float may differ between CPUs."""
+    if isinstance(a, bool) or isinstance(b, bool) or isinstance(a, str) or isinstance(b, str) or a is None or b is None:
+        if a != b:
+            out.append(f"{path}: stored {a!r} != fresh {b!r}")
+    elif isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        if not math.isclose(a, b, rel_tol=CHECK_TOL, abs_tol=CHECK_TOL):
+            out.append(f"{path}: stored {a!r} != fresh {b!r} (|Δ| = {abs(a - b):.3g} > {CHECK_TOL})")
+    elif isinstance(a, list) and isinstance(b, list):
+        if len(a) != len(b):
+            out.append(f"{path}: stored length {len(a)} != fresh length {len(b)}")
+        for i, (x, y) in enumerate(zip(a, b)):
+            differences(x, y, f"{path}[{i}]", out)
+    elif isinstance(a, dict) and isinstance(b, dict):
+        for k in sorted(set(a) | set(b)):
+            if k not in a or k not in b:
+                out.append(f"{path}.{k}: only in {'stored' if k in a else 'fresh'}")
+            else:
+                differences(a[k], b[k], f"{path}.{k}", out)
+    else:
+        out.append(f"{path}: stored {type(a).__name__} != fresh {type(b).__name__}")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="output folder (default tests/vectors)")
@@ -552,9 +580,13 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     vectors = build_vectors()
     if args.check:
-        stale = [v["name"] for v in vectors
-                 if not (args.out / f"{v['name']}.json").exists()
-                 or (args.out / f"{v['name']}.json").read_text(encoding="utf-8") != render(v)]
+        stale = []
+        for v in vectors:
+            path, found = args.out / f"{v['name']}.json", []
+            if path.exists():
+                differences(json.loads(path.read_text(encoding="utf-8")), json.loads(render(v)), v["name"], found)
+            if not path.exists() or found:
+                stale.append(v["name"])
         if stale:
             print(f"gen_vectors: {len(stale)} vector(s) out of date: {', '.join(stale)}", file=sys.stderr)
             return 1
