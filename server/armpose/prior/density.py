@@ -32,11 +32,11 @@ from pathlib import Path
 import numpy as np
 
 from armpose.errors import InvalidInputError
+from armpose.solver.frames import to_model_torso
 
 LOG_SPHERE = np.log(4.0 * np.pi)
 KAPPA_GRID = (4.0, 8.0, 16.0)  # the fits on the six sources chose 4–16 (32 never)
 DEFAULT_FLOOR = 0.02
-MIRROR_LEFT = np.array([1.0, 1.0, -1.0])
 
 
 def log_vmf_norm(kappa: float) -> float:
@@ -44,16 +44,11 @@ def log_vmf_norm(kappa: float) -> float:
     return float(np.log(kappa) - np.log(2.0 * np.pi) - kappa - np.log1p(-np.exp(-2.0 * kappa)))
 
 
-def to_model_torso(points_in_torso_m: np.ndarray, side: str) -> np.ndarray:
-    """Points (..., 3) of an arm's own torso frame in the model's (a left arm mirrored) [m]."""
-    p = np.asarray(points_in_torso_m, float)
-    return p * MIRROR_LEFT if side == "left" else p
-
-
 def directions(elbow_in_torso_m: np.ndarray, wrist_in_torso_m: np.ndarray, side: str = "right"):
     """Unit upper-arm and forearm directions (..., 3) in the model's torso frame from
     points in the arm's own torso frame (origin at the shoulder) [m]."""
-    e, w = to_model_torso(elbow_in_torso_m, side), to_model_torso(wrist_in_torso_m, side)
+    e = to_model_torso(np.asarray(elbow_in_torso_m, float), side)
+    w = to_model_torso(np.asarray(wrist_in_torso_m, float), side)
     with np.errstate(invalid="ignore", divide="ignore"):
         u = e / np.linalg.norm(e, axis=-1, keepdims=True)
         f = (w - e) / np.linalg.norm(w - e, axis=-1, keepdims=True)
