@@ -24,11 +24,13 @@ def _camera(cam):
     return Camera(fx_px=cam.fx_px, fy_px=cam.fy_px, cx_px=cam.cx_px, cy_px=cam.cy_px)
 
 
-def test_track_body_equals_run_track(client, body):  # noqa: F811
+@pytest.mark.parametrize("ranking", ["", "comfort", "prior"])   # "": the server's default, adapted
+def test_track_body_equals_run_track(client, body, ranking):  # noqa: F811
     track, truth = body
     remote = client.track_body(_camera(truth.camera), track.joints, track.points_px, track.confidence,
-                               track.timestamps_s, shoulder_width_m=0.36)
-    local = run_track(track, truth.camera, TrackOptions(hints=SceneHints(shoulder_width_m=0.36)))
+                               track.timestamps_s, shoulder_width_m=0.36, ranking=ranking)
+    local = run_track(track, truth.camera, TrackOptions(hints=SceneHints(shoulder_width_m=0.36),
+                                                        ranking=ranking or "adapted"))
     assert_close(remote.R_camera_body, local.scene.R_camera_body, 1e-9, "R_camera_body")
     assert (remote.swapped > 0).sum() == local.scene.swapped.any(axis=1).sum() > 0
     assert remote.used["depth"] == local.scene.used["depth"]
@@ -59,6 +61,7 @@ def test_track_body_with_extrinsics_and_measured_lengths(client, body):  # noqa:
     (lambda kw: kw.update(height_m=1.7, shoulder_width_m=0.4), "hints.shoulder_width_m"),
     (lambda kw: kw.update(joints=["left_shoulder"] + list(kw["joints"][1:])), "body.joints"),
     (lambda kw: kw.update(method="best"), "method"),
+    (lambda kw: kw.update(ranking="likely"), "ranking"),
     (lambda kw: kw.update(R_camera_world=np.eye(3)[:2], t_camera_world_m=np.zeros(3)), "camera_pose.r_camera_world"),
 ])
 def test_track_body_bad_input_names_the_field(client, body, change, field):  # noqa: F811

@@ -380,7 +380,11 @@ type TrackBodyRequest struct {
 	// Arms to solve: ARM_SIDE_RIGHT and/or ARM_SIDE_LEFT; empty = both.
 	Sides []ArmSide `protobuf:"varint,5,rep,packed,name=sides,proto3,enum=armpose.v1.ArmSide" json:"sides,omitempty"`
 	// Sequence decoder: "viterbi" (default when empty), "greedy" or "single".
-	Method        string `protobuf:"bytes,6,opt,name=method,proto3" json:"method,omitempty"`
+	Method string `protobuf:"bytes,6,opt,name=method,proto3" json:"method,omitempty"`
+	// Candidate ranking before decoding (docs/REAL_MOTION.md): "adapted" (default when
+	// empty: the shipped real-motion posture prior adapted to this sequence), "prior"
+	// (that prior alone) or "comfort" (the paper's distance to one comfort posture).
+	Ranking       string `protobuf:"bytes,7,opt,name=ranking,proto3" json:"ranking,omitempty"`
 	unknownFields protoimpl.UnknownFields
 	sizeCache     protoimpl.SizeCache
 }
@@ -453,6 +457,13 @@ func (x *TrackBodyRequest) GetSides() []ArmSide {
 func (x *TrackBodyRequest) GetMethod() string {
 	if x != nil {
 		return x.Method
+	}
+	return ""
+}
+
+func (x *TrackBodyRequest) GetRanking() string {
+	if x != nil {
+		return x.Ranking
 	}
 	return ""
 }
@@ -794,7 +805,7 @@ const file_armpose_v1_scene_service_proto_rawDesc = "" +
 	"\b_depth_mB\x12\n" +
 	"\x10_reference_frameB\x11\n" +
 	"\x0f_pixel_sigma_pxB\x06\n" +
-	"\x04_fps\"\x97\x02\n" +
+	"\x04_fps\"\xb1\x02\n" +
 	"\x10TrackBodyRequest\x12*\n" +
 	"\x06camera\x18\x01 \x01(\v2\x12.armpose.v1.CameraR\x06camera\x127\n" +
 	"\vcamera_pose\x18\x02 \x01(\v2\x16.armpose.v1.CameraPoseR\n" +
@@ -802,7 +813,8 @@ const file_armpose_v1_scene_service_proto_rawDesc = "" +
 	"\x04body\x18\x03 \x01(\v2\x19.armpose.v1.BodyKeypointsR\x04body\x12,\n" +
 	"\x05hints\x18\x04 \x01(\v2\x16.armpose.v1.SceneHintsR\x05hints\x12)\n" +
 	"\x05sides\x18\x05 \x03(\x0e2\x13.armpose.v1.ArmSideR\x05sides\x12\x16\n" +
-	"\x06method\x18\x06 \x01(\tR\x06method\"\xb3\x04\n" +
+	"\x06method\x18\x06 \x01(\tR\x06method\x12\x18\n" +
+	"\aranking\x18\a \x01(\tR\aranking\"\xb3\x04\n" +
 	"\bArmTrack\x12'\n" +
 	"\x04side\x18\x01 \x01(\x0e2\x13.armpose.v1.ArmSideR\x04side\x12/\n" +
 	"\x14shoulder_in_camera_m\x18\x02 \x03(\x01R\x11shoulderInCameraM\x12/\n" +

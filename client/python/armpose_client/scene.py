@@ -68,11 +68,12 @@ def track_body_request(camera, joints, points_px, confidence, timestamps_s=None,
                        shoulder_width_m=None, depth_m=None, reference_frame=None, pixel_sigma_px=None, fps=None,
                        up_in_camera=None, R_camera_world=None, t_camera_world_m=None, up_in_world=None,
                        on_floor=False, lengths_m=None, sides=("right", "left"),
-                       method="viterbi") -> scene_pb.TrackBodyRequest:
+                       method="viterbi", ranking="") -> scene_pb.TrackBodyRequest:
     """The ``TrackBodyRequest`` of one person's keypoints (``points_px`` (N, J, 2) [px], NaN
     where absent; ``confidence`` (N, J); ``joints``: the J canonical names) and what is
     known (``lengths_m``: side -> (upper arm, forearm) [m] when measured; the rest as in
-    ``SceneHints`` / ``CameraPose`` of scene_service.proto)."""
+    ``SceneHints`` / ``CameraPose`` of scene_service.proto; ``ranking`` "" = the server's
+    default, "adapted")."""
     points = np.asarray(points_px, dtype=float)
     n = points.shape[0]
     body = scene_pb.BodyKeypoints(joints=list(joints), frame_count=n, points_px=points.ravel().tolist(),
@@ -87,6 +88,7 @@ def track_body_request(camera, joints, points_px, confidence, timestamps_s=None,
     for side, (upper, fore) in (lengths_m or {}).items():
         getattr(hints, side).CopyFrom(scene_pb.KnownLengths(upper_arm_m=upper, forearm_m=fore))
     request = scene_pb.TrackBodyRequest(camera=camera.to_proto(), body=body, hints=hints, method=method,
+                                        ranking=ranking,
                                         sides=[{"right": pb.ARM_SIDE_RIGHT, "left": pb.ARM_SIDE_LEFT}[s] for s in sides])
     if R_camera_world is not None:
         request.camera_pose.CopyFrom(scene_pb.CameraPose(

@@ -17,6 +17,7 @@ import numpy as np
 from armpose.api import ArmPose
 from armpose.body2d import BodyTrack
 from armpose.errors import InvalidInputError
+from armpose.prior.rankings import check_ranking
 from armpose.scene import SceneHints
 from armpose.scene.swaps import PAIRS
 from armpose.sequence import METHODS
@@ -109,9 +110,10 @@ def options_from_request(request) -> TrackOptions:
     method = request.method or "viterbi"
     if method not in METHODS:  # the request's own field name, not TrackOptions'
         raise InvalidInputError("method", f"must be one of {METHODS} (or empty), got {method!r}")
+    ranking = check_ranking(request.ranking or "adapted", "ranking")
     _, up_in_world = camera_pose_from_proto(request)
     return TrackOptions(hints=hints_from_proto(request.hints, up_in_world), sides=tuple(sides) or ("right", "left"),
-                        method=method)
+                        method=method, ranking=ranking)
 
 
 def result_to_proto(result: TrackResult) -> pb.TrackBodyResponse:

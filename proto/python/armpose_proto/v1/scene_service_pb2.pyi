@@ -64,20 +64,22 @@ class SceneHints(_message.Message):
     def __init__(self, height_m: _Optional[float] = ..., shoulder_width_m: _Optional[float] = ..., depth_m: _Optional[float] = ..., reference_frame: _Optional[int] = ..., up_in_camera: _Optional[_Iterable[float]] = ..., pixel_sigma_px: _Optional[float] = ..., fps: _Optional[float] = ..., on_floor: _Optional[bool] = ..., right: _Optional[_Union[KnownLengths, _Mapping]] = ..., left: _Optional[_Union[KnownLengths, _Mapping]] = ...) -> None: ...
 
 class TrackBodyRequest(_message.Message):
-    __slots__ = ("camera", "camera_pose", "body", "hints", "sides", "method")
+    __slots__ = ("camera", "camera_pose", "body", "hints", "sides", "method", "ranking")
     CAMERA_FIELD_NUMBER: _ClassVar[int]
     CAMERA_POSE_FIELD_NUMBER: _ClassVar[int]
     BODY_FIELD_NUMBER: _ClassVar[int]
     HINTS_FIELD_NUMBER: _ClassVar[int]
     SIDES_FIELD_NUMBER: _ClassVar[int]
     METHOD_FIELD_NUMBER: _ClassVar[int]
+    RANKING_FIELD_NUMBER: _ClassVar[int]
     camera: _types_pb2.Camera
     camera_pose: CameraPose
     body: BodyKeypoints
     hints: SceneHints
     sides: _containers.RepeatedScalarFieldContainer[_types_pb2.ArmSide]
     method: str
-    def __init__(self, camera: _Optional[_Union[_types_pb2.Camera, _Mapping]] = ..., camera_pose: _Optional[_Union[CameraPose, _Mapping]] = ..., body: _Optional[_Union[BodyKeypoints, _Mapping]] = ..., hints: _Optional[_Union[SceneHints, _Mapping]] = ..., sides: _Optional[_Iterable[_Union[_types_pb2.ArmSide, str]]] = ..., method: _Optional[str] = ...) -> None: ...
+    ranking: str
+    def __init__(self, camera: _Optional[_Union[_types_pb2.Camera, _Mapping]] = ..., camera_pose: _Optional[_Union[CameraPose, _Mapping]] = ..., body: _Optional[_Union[BodyKeypoints, _Mapping]] = ..., hints: _Optional[_Union[SceneHints, _Mapping]] = ..., sides: _Optional[_Iterable[_Union[_types_pb2.ArmSide, str]]] = ..., method: _Optional[str] = ..., ranking: _Optional[str] = ...) -> None: ...
 
 class ArmTrack(_message.Message):
     __slots__ = ("side", "shoulder_in_camera_m", "shoulder_depth_std_m", "elbow_in_camera_m", "wrist_in_camera_m", "joint_angles_rad", "chosen_slot", "status", "reason", "plausible", "upper_arm_m", "upper_arm_std_m", "forearm_m", "forearm_std_m", "lengths_method")
