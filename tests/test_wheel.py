@@ -73,6 +73,7 @@ def test_wheel_holds_the_package_and_its_model(wheel):
     names = zipfile.ZipFile(wheel).namelist()
     assert "armpose/model/data/human_arm.toml" in names and "armpose/model/data/human_arm.urdf" in names
     assert "armpose/solver/kernel.py" in names
+    assert "armpose/prior/data/posture_prior.npz" in names   # the shipped ranking prior (armpose track's default)
     assert not [n for n in names if n.startswith(("tests/", "oracle/", "benchmarks/", "models/"))]
     with zipfile.ZipFile(wheel) as z:
         assert z.read("armpose/model/data/human_arm.toml") == (REPO / "models" / "human_arm.toml").read_bytes()
