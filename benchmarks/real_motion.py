@@ -44,7 +44,7 @@ from armpose.model.spec import load_model
 from armpose.realmotion import list_trials, load_trial
 from armpose.realmotion.cameras import VIEWPOINTS, camera_setups
 from armpose.realmotion.evaluate import ArmTruth, choose, score, summary
-from armpose.realmotion.observation import ObservationModel, Observation, arm_events, observe
+from armpose.realmotion.observation import ObservationModel, Observation, arm_events, observation_seed, observe
 from armpose.realmotion.priors import fit_motion
 from armpose.sequence.points import decode_points
 
@@ -228,7 +228,7 @@ def run(args) -> dict:
             for vp in args.viewpoints:
                 for k, setup in enumerate(camera_setups(vp, args.setups, args.seed)):
                     for sigma in args.sigmas:
-                        seed = args.seed + 1000 * k + int(10 * sigma)
+                        seed = observation_seed(args.seed, vp, k, sigma)
                         obs = observe(trial, setup, seed, ObservationModel(pixel_sigma_px=sigma))
                         options = SolveOptions(pixel_sigma_px=sigma, keep_wrist_misses=True, covariance=True)
                         for side, arm in obs.arms.items():

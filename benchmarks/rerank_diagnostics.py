@@ -32,7 +32,7 @@ from armpose.prior.rerank import PriorRankingOptions, plausibility, rerank
 from armpose.realmotion import load_trial
 from armpose.realmotion.cameras import VIEWPOINTS, camera_setups
 from armpose.realmotion.evaluate import CHI2_3_95, ArmTruth, oracle
-from armpose.realmotion.observation import ObservationModel, arm_events, observe
+from armpose.realmotion.observation import ObservationModel, arm_events, observation_seed, observe
 from armpose.realmotion.priors import fit_prior
 from armpose.solver.batch import solve_batch
 from armpose.solver.inputs import SolveOptions
@@ -161,7 +161,7 @@ def main(argv: list[str] | None = None) -> int:
             for vp in VIEWPOINTS:
                 for k, setup in enumerate(camera_setups(vp, args.setups, args.seed)):
                     for sigma in (float(s) for s in args.sigmas.split(",")):
-                        obs = observe(trial, setup, args.seed + 1000 * k + int(10 * sigma),
+                        obs = observe(trial, setup, observation_seed(args.seed, vp, k, sigma),
                                       ObservationModel(pixel_sigma_px=sigma))
                         for side in obs.arms:
                             r = frame_rows(spec, obs, trial, side, sigma, ropts)

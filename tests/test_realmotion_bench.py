@@ -69,3 +69,15 @@ def test_build_bad_input_one_line(build, capsys, argv, message):
     assert build.main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and message in err, err
+
+
+def test_observation_seeds_are_distinct_per_case():
+    """Every (seed, viewpoint, setup, σ) of the benchmark draws its own noise: the tuning
+    seed 1000 never replays a case of the reported seed 0."""
+    from armpose.realmotion.observation import observation_seed
+
+    cases = [(s, vp, k, sigma) for s in (0, 1000) for vp in ("front", "oblique", "side") for k in range(4)
+             for sigma in (3.0, 5.0, 10.0)]
+    seeds = [observation_seed(*c) for c in cases]
+    assert len(set(seeds)) == len(cases)
+    assert observation_seed(0, "front", 0, 5.0) == observation_seed(0, "front", 0, 5.0)

@@ -178,6 +178,15 @@ def _to_camera(R: np.ndarray, t: np.ndarray, points: np.ndarray) -> np.ndarray:
     return points @ R.T + t
 
 
+def observation_seed(seed: int, viewpoint: str, setup: int, pixel_sigma_px: float) -> int:
+    """The noise seed of one benchmark case: independent draws for every (seed, viewpoint,
+    setup, σ). (The benchmark once used ``seed + 1000 · setup + 10 σ``: the viewpoints
+    repeated the same given-length and shoulder errors, and the tuning seed 1000's setup 0
+    drew the reported seed 0's setup 1 noise.)"""
+    words = [seed, sum(ord(c) << (8 * i) for i, c in enumerate(viewpoint)), setup, int(round(10 * pixel_sigma_px))]
+    return int(np.random.SeedSequence(words).generate_state(1)[0])
+
+
 def observe(trial: MotionTrial, camera_setup: CameraSetup, seed: int,
             model: ObservationModel = ObservationModel()) -> Observation:
     """Observe ``trial`` with the virtual camera of ``camera_setup`` (see the module doc)."""
