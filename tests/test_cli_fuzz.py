@@ -84,9 +84,11 @@ _started: list[float] = []
 def test_cli_fuzz_no_traceback_one_line_named_field(inputs, rng: random.Random):
     if not _started:
         _started.append(time.monotonic())
+    # Draw the case before the time check: Hypothesis replays the same draws, and a case
+    # that stops drawing early (budget spent on a slow machine) reads as flaky generation.
+    argv, stdin = random_case(rng, inputs)
     if time.monotonic() - _started[0] > BUDGET_S:
         return
-    argv, stdin = random_case(rng, inputs)
     outcome = run_cli(argv, stdin)
     problem = verdict(outcome)
     assert problem is None, (problem, argv, stdin[:300])
