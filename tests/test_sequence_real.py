@@ -51,8 +51,8 @@ def _error_mm(sol, truth, slots) -> float:
 def test_decoder_not_worse_than_single_frame(spec, clip):
     """The chosen candidates' mean error (elbow and wrist averaged) is at most the
     single-frame ranking's. Not a given: on the box-lift clip the former product decoder
-    (the joint-space Viterbi, ``replace(weights, points=None)``) is 20 % worse than single
-    (66 vs 55 mm when this test was written), the point-space one 3 % better."""
+    (the joint-space Viterbi, ``replace(weights, points=None)``) is 18 % worse than single
+    (65 vs 55 mm when this test was written), the point-space one 3 % better."""
     sol, t, truth, weights = clip
     single = _error_mm(sol, truth, decode(spec, sol, t, "single"))
     viterbi = _error_mm(sol, truth, decode(spec, sol, t, "viterbi", weights))
