@@ -37,6 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from armpose.scene import planes
 from armpose.scene.sign_chain import posterior_plus, transition_logp, viterbi_plus
 from armpose.scene.smooth import robust_sd, weighted_smooth
 from armpose.solver.frames import unit
@@ -51,6 +52,8 @@ AXIS_NOISE_FLOOR_RAD = 0.03
 #: Relative spread of log(right edge / left edge) that is not perspective: a real torso
 #: bends sideways and raises a shoulder (the synthetic rigid torso has none).
 PERSPECTIVE_MODEL_SD = 0.08
+#: Weight of the two branches' cost difference (foreshortening, gravity prior) as sign evidence.
+BRANCH_COST_WEIGHT = 0.0
 #: Quantile of the sequence's width/height ratio taken as "facing the camera".
 FACING_QUANTILE = 0.95
 #: Shoulder (joint-centre) width over torso height of an adult facing the camera
@@ -150,7 +153,7 @@ def fit_torso(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarr
             :mod:`armpose.scene.arm_evidence`), added to the cues'.
     """
     g = _axes(obs, sigma_frames, up_in_camera)
-    s, y, e1, e2, view, torso_angle, ratios = (g[k] for k in ("s", "y", "e1", "e2", "view", "torso_angle", "ratios"))
+    s, view = g["s"], g["view"]
     if ratio_ref is None:
         # The facing ratio from lightly smoothed frames: heavy smoothing flattens the
         # peak of the ratio (a turn passes through "facing" quickly), and arccos is steep
@@ -165,26 +168,34 @@ def fit_torso(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarr
         noise = noise / np.sqrt(2.0 * np.sqrt(np.pi) * light_sigma) if light_sigma > 0 else noise
         ratio_ref = facing_ratio(light["ratios"], obs.w_shoulder, obs.w_hips_lr, RATIO_NOISE_Z * noise)
     ratio_ref = np.asarray(ratio_ref, dtype=float)
-    cos_parts = ratios / ratio_ref
-    weight = np.stack([np.isfinite(cos_parts[..., 0]) * 2.0, np.isfinite(cos_parts[..., 1]) * 1.0], axis=-1)
-    cos_yaw = np.clip(np.nansum(np.nan_to_num(cos_parts) * weight, axis=-1) / np.maximum(weight.sum(-1), 1e-9), 0, 1)
-    sin_abs = np.sqrt(1.0 - cos_yaw**2)
+    b = planes.bases(g["shoulder_rays"][..., 0, :], g["shoulder_rays"][..., 1, :], s, g["h"])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        costs = planes.Costs(np.log(g["widths"][..., 0] / g["torso_raw"]), np.log(g["widths"][..., 1] / g["torso_raw"]),
+                             float(np.log(ratio_ref[0])), float(np.log(ratio_ref[1])), up_in_camera)
+    # Branch +1 of the sign chain: the right shoulder nearer (α ≤ 0), as yaw_deg > 0.
+    branch = {sgn: planes.solve_branch(b, costs, -sgn) for sgn in ((1.0, -1.0) if fixed_sign is None else ())}
     if fixed_sign is None:
-        llr = _sign_evidence(obs, s, y, e1, e2, view, torso_angle, ratio_ref[0], sin_abs, pixel_sigma_rad)
+        rots = {sgn: planes.axes(b, a, bt) for sgn, (a, bt, _) in branch.items()}
+        llr = _sign_evidence(obs, s, view, g["torso_raw"], ratio_ref[0], pixel_sigma_rad, b, branch, rots)
         if extra_llr is not None:
             llr = llr + np.nan_to_num(extra_llr)
-        x_plus = cos_yaw[..., None] * e1 + sin_abs[..., None] * e2
-        x_minus = cos_yaw[..., None] * e1 - sin_abs[..., None] * e2
+        x_plus, x_minus = rots[1.0][..., :, 0], rots[-1.0][..., :, 0]
         logp = transition_logp(x_plus, x_minus, MAX_YAW_RATE_RAD_S * dt_s, AXIS_NOISE_FLOOR_RAD)
         p_plus = posterior_plus(llr, logp)
         sign = np.where(viterbi_plus(llr, logp), 1.0, -1.0)
         p_wrong = np.where(sign > 0, 1.0 - p_plus, p_plus)
+        pick = lambda k: np.where(sign > 0, branch[1.0][k], branch[-1.0][k])  # noqa: E731
+        alpha, beta = pick(0), pick(1)
     else:
-        sign, p_wrong = np.asarray(fixed_sign, dtype=float), np.zeros(cos_yaw.shape)
-    x = cos_yaw[..., None] * e1 + (sign * sin_abs)[..., None] * e2
-    z = np.cross(x, y)
-    rot = np.stack([x, y, z], axis=-1)
-    return TorsoFit(rot, cos_yaw, sign, p_wrong, torso_angle, ratio_ref, view, g["shoulder_rays"], g["mid_rays"])
+        sign = np.broadcast_to(np.asarray(fixed_sign, dtype=float), s.shape[:-1])
+        alpha, beta = np.full(sign.shape, np.nan), np.full(sign.shape, np.nan)
+        for sgn in (1.0, -1.0):
+            a, bt, _ = planes.solve_branch(b, costs, -sgn)
+            alpha, beta = np.where(sign == sgn, a, alpha), np.where(sign == sgn, bt, beta)
+        p_wrong = np.zeros(sign.shape)
+    rot = planes.axes(b, alpha, beta)
+    torso_angle = g["torso_raw"] / np.maximum(np.cos(beta), 0.2)
+    return TorsoFit(rot, np.cos(alpha), sign, p_wrong, torso_angle, ratio_ref, view, g["shoulder_rays"], g["mid_rays"])
 
 
 def _axes(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarray | None) -> dict[str, np.ndarray]:
@@ -218,7 +229,11 @@ def _axes(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarray |
     # the smoothed midpoint and line), along e1.
     width_s = np.abs(_dot(unit(s + a_s / 2) - unit(s - a_s / 2), e1))
     width_h = np.abs(_dot(unit(h + a_h / 2) - unit(h - a_h / 2), e1))
-    return {"s": s, "y": y, "e1": e1, "e2": e2, "view": view, "torso_angle": torso_angle,
+    # Full apparent widths (the angles between the two sides' rays) for the plane geometry.
+    widths = np.stack([np.linalg.norm(unit(s + a_s / 2) - unit(s - a_s / 2), axis=-1),
+                       np.linalg.norm(unit(h + a_h / 2) - unit(h - a_h / 2), axis=-1)], axis=-1)
+    return {"s": s, "h": np.where(has_hip[..., None], h, s + np.array([0.0, 0.3, 0.0])), "view": view,
+            "torso_raw": np.linalg.norm(np.cross(s_hat, h_hat), axis=-1), "widths": widths,
             "ratios": np.stack([width_s / torso_angle, width_h / torso_angle], axis=-1),
             "shoulder_rays": np.stack([s + a_s / 2, s - a_s / 2], axis=-2), "mid_rays": np.stack([s, h], axis=-2)}
 
@@ -251,21 +266,28 @@ def _quantile(values: np.ndarray, weights: np.ndarray) -> float:
     return float(np.quantile(v[ok], FACING_QUANTILE)) if ok.sum() >= 1 else np.nan
 
 
-def _sign_evidence(obs: TorsoObservation, s, y, e1, e2, view, torso_angle, ratio_s, sin_abs, sigma_rad) -> np.ndarray:
-    """Per-frame log-likelihood ratio of ψ > 0 against ψ < 0 (Gaussian cues, see module)."""
-    llr = np.zeros(sin_abs.shape)
-    # Nose: lateral offset over the torso height ≈ NOSE_FORWARD_PER_TORSO · sin ψ; the head
-    # turns on its own, hence the floor of 0.1 on its spread.
-    nose = unit(obs.nose) - unit(s)
-    cue = _dot(nose, e1) / torso_angle
-    sd = np.hypot(0.1, np.sqrt(2) * sigma_rad / torso_angle)
-    k = NOSE_FORWARD_PER_TORSO * sin_abs
-    llr += np.where(obs.w_nose > 0, np.nan_to_num(2 * k * cue / sd**2), 0.0)
-    # Perspective: log(right edge / left edge) ≈ −(Z_R − Z_L) / Z, Z_R − Z_L = W sin ψ (e2 · view).
+def _sign_evidence(obs: TorsoObservation, s, view, torso_raw, ratio_s, sigma_rad, b, branch, rots) -> np.ndarray:
+    """Per-frame log-likelihood ratio of the state "+" (right shoulder nearer) against "−":
+    each cue's observation against what each state's axes predict (Gaussian), and the
+    difference of the two branches' own costs (foreshortening and the gravity prior)."""
+    def gauss_llr(obs_value, mu_plus, mu_minus, sd):
+        return np.nan_to_num(((obs_value - mu_minus) ** 2 - (obs_value - mu_plus) ** 2) / (2 * sd**2))
+
+    betas = {k: branch[k][1] for k in branch}
+    per_depth = {k: torso_raw / np.maximum(np.cos(betas[k]), 0.2) for k in branch}   # ≈ H / Z
+    llr = BRANCH_COST_WEIGHT * np.nan_to_num(branch[-1.0][2] - branch[1.0][2])
+    # Nose: in front of the shoulder line by NOSE_FORWARD_PER_TORSO · H, seen across the
+    # torso line's image (the head turns on its own: a floor of 0.1 on its spread).
+    across = unit(np.cross(b.p, b.v))
+    across = np.where((_dot(across, b.u1) < 0)[..., None], -across, across)
+    cue = _dot(unit(obs.nose) - unit(s), across) / torso_raw
+    mu = {k: NOSE_FORWARD_PER_TORSO * _dot(-rots[k][..., :, 2], across) * per_depth[k] / torso_raw for k in branch}
+    sd = np.hypot(0.1, np.sqrt(2) * sigma_rad / torso_raw)
+    llr += np.where(obs.w_nose > 0, gauss_llr(cue, mu[1.0], mu[-1.0], sd), 0.0)
+    # Perspective: log(right edge / left edge) ≈ −(Z_R − Z_L) / Z = −ρ (H / Z) (x · view).
     ratio = np.log(np.linalg.norm(obs.right_edge, axis=-1) / np.linalg.norm(obs.left_edge, axis=-1))
-    width = ratio_s * torso_angle
-    cue = -ratio * np.sign(_dot(e2, view)) / width
+    mu = {k: -ratio_s * per_depth[k] * _dot(rots[k][..., :, 0], view) for k in branch}
     # 8 % for a torso that is not a rigid plane (lateral bending, a raised shoulder)
-    sd = np.hypot(PERSPECTIVE_MODEL_SD, 2 * sigma_rad / torso_angle) / width
-    llr += np.where(obs.w_hips_lr > 0, np.nan_to_num(2 * sin_abs * cue / sd**2), 0.0)
+    sd = np.hypot(PERSPECTIVE_MODEL_SD, 2 * sigma_rad / torso_raw)
+    llr += np.where(obs.w_hips_lr > 0, gauss_llr(ratio, mu[1.0], mu[-1.0], sd), 0.0)
     return llr
