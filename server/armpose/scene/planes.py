@@ -104,15 +104,13 @@ class Costs:
     log_ref_s: float
     log_ref_h: float
     up: np.ndarray | None
-    ratio_sd: float = RATIO_LOG_SD
-    gravity_sd: float = GRAVITY_SD_RAD
 
 
 def cost(b: PlaneBasis, k: Costs, alpha: np.ndarray, beta: np.ndarray) -> np.ndarray:
     """(..., N, S) negative log-likelihood [nats] of the curve points (α, β)."""
     cb = np.maximum(np.cos(beta), 1e-3)
     r = k.log_ratio_s[..., None] - (k.log_ref_s + np.log(np.maximum(np.cos(alpha), 1e-3) / cb))
-    out = 0.5 * np.nan_to_num(r / k.ratio_sd) ** 2
+    out = 0.5 * np.nan_to_num(r / RATIO_LOG_SD) ** 2
     if np.isfinite(k.log_ref_h):
         x = _x(b, alpha)
         across = np.linalg.norm(x - _dot(x, b.hip_view[..., None, :])[..., None] * b.hip_view[..., None, :], axis=-1)
@@ -120,9 +118,9 @@ def cost(b: PlaneBasis, k: Costs, alpha: np.ndarray, beta: np.ndarray) -> np.nda
         out = out + 0.5 * np.nan_to_num(rh / HIP_RATIO_LOG_SD) ** 2
     if k.up is not None:
         y = _y(b, beta)
-        out = out + (1.0 - _dot(y, unit(np.asarray(k.up, float)))) / k.gravity_sd**2
+        out = out + (1.0 - _dot(y, unit(np.asarray(k.up, float)))) / GRAVITY_SD_RAD**2
     else:
-        out = out + 0.5 * (beta / k.gravity_sd) ** 2
+        out = out + 0.5 * (beta / GRAVITY_SD_RAD) ** 2
     return out
 
 

@@ -22,6 +22,11 @@ ASSUMED_HEIGHT_M = 1.70
 #: Above this cos ψ (turned by less than 14°) the width equation blends in (weight 0 → 1
 #: at cos ψ = 1), see :func:`place_shoulders`.
 MIN_COS_FOR_WIDTH = 0.97
+#: Relative depth error of the torso route (the torso bends: its length varies ±10 %), of the
+#: width route with exact axes (keypoint offsets, the scapulae), and the yaw's error [rad].
+TORSO_DEPTH_SD = 0.08
+WIDTH_DEPTH_SD = 0.03
+YAW_SD_RAD = 0.1
 
 
 @dataclass
@@ -118,7 +123,10 @@ def place_shoulders(choice: ScaleChoice, fit: TorsoFit, hints: SceneHints, geome
         z_mid = depth.from_torso_height(fit.mid_rays, y, choice.width_m / ratio)
         by_torso = depth.shoulders_from_midpoint(fit.shoulder_rays, fit.mid_rays, z_mid, x, choice.width_m)
         by_width = depth.from_shoulder_width(fit.shoulder_rays, x, choice.width_m)
-        w = np.clip((fit.cos_yaw - MIN_COS_FOR_WIDTH) / (1.0 - MIN_COS_FOR_WIDTH), 0.0, 1.0)[..., None, None]
+        # Inverse-variance blend: the width route's depth moves with tan α · δα.
+        tan2 = (1.0 - fit.cos_yaw**2) / np.maximum(fit.cos_yaw, 1e-3) ** 2
+        var_w = WIDTH_DEPTH_SD**2 + tan2 * YAW_SD_RAD**2
+        w = (TORSO_DEPTH_SD**2 / (TORSO_DEPTH_SD**2 + var_w))[..., None, None]
         return np.where(np.isfinite(by_width), w * by_width + (1 - w) * by_torso, by_torso)
     if choice.kind == "floor":
         up_w = np.asarray(hints.up_in_world, float)

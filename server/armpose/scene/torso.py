@@ -46,7 +46,7 @@ from armpose.solver.frames import unit
 NOSE_FORWARD_PER_TORSO = 0.2
 #: How fast a torso may turn about its up axis [rad/s] (sets the sign chain's turn cost):
 #: a sport's trunk (the tennis serve of armpose.realmotion) turns faster than 3 rad/s.
-MAX_YAW_RATE_RAD_S = 6.0
+MAX_YAW_RATE_RAD_S = 9.0
 #: Frame-to-frame noise of the lateral axis [rad] that the sign chain tolerates.
 AXIS_NOISE_FLOOR_RAD = 0.03
 #: Relative spread of log(right edge / left edge) that is not perspective: a real torso
@@ -54,6 +54,9 @@ AXIS_NOISE_FLOOR_RAD = 0.03
 PERSPECTIVE_MODEL_SD = 0.08
 #: Weight of the two branches' cost difference (foreshortening, gravity prior) as sign evidence.
 BRANCH_COST_WEIGHT = 0.0
+#: Angle between the two candidate lateral axes above which outside evidence (the arms)
+#: counts fully (below it, by the squared fraction).
+EXTRA_EVIDENCE_APART_RAD = np.radians(30.0)
 #: Quantile of the sequence's width/height ratio taken as "facing the camera".
 FACING_QUANTILE = 0.95
 #: Shoulder (joint-centre) width over torso height of an adult facing the camera
@@ -65,6 +68,8 @@ FACING_PRIOR_TOLERANCE = 0.2
 RATIO_SMOOTHING_FRAMES = 2.0
 #: How many noise standard deviations the facing quantile sits above the true ratio.
 RATIO_NOISE_Z = 0.5
+#: Passes of the facing ratio with the planes' lean (:func:`fit_torso`).
+FACING_ITERATIONS = 1
 
 
 @dataclass
@@ -167,35 +172,47 @@ def fit_torso(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarr
         light_sigma = min(sigma_frames, RATIO_SMOOTHING_FRAMES)
         noise = noise / np.sqrt(2.0 * np.sqrt(np.pi) * light_sigma) if light_sigma > 0 else noise
         ratio_ref = facing_ratio(light["ratios"], obs.w_shoulder, obs.w_hips_lr, RATIO_NOISE_Z * noise)
+        # That ratio corrects the torso's apparent height with gravity's lean, which a
+        # bending trunk does not follow: redo it with the planes' own lean (β).
+        for _ in range(FACING_ITERATIONS):
+            _, _, light_branch = _branches(light, ratio_ref, up_in_camera, (1.0, -1.0))
+            lower = light_branch[1.0][2] <= light_branch[-1.0][2]
+            cos_b = np.cos(np.where(lower, light_branch[1.0][1], light_branch[-1.0][1]))
+            ratios = light["widths"] / (light["torso_raw"] / np.maximum(cos_b, 0.2))[..., None]
+            ratio_ref = facing_ratio(ratios, obs.w_shoulder, obs.w_hips_lr, RATIO_NOISE_Z * noise)
     ratio_ref = np.asarray(ratio_ref, dtype=float)
-    b = planes.bases(g["shoulder_rays"][..., 0, :], g["shoulder_rays"][..., 1, :], s, g["h"])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        costs = planes.Costs(np.log(g["widths"][..., 0] / g["torso_raw"]), np.log(g["widths"][..., 1] / g["torso_raw"]),
-                             float(np.log(ratio_ref[0])), float(np.log(ratio_ref[1])), up_in_camera)
-    # Branch +1 of the sign chain: the right shoulder nearer (α ≤ 0), as yaw_deg > 0.
-    branch = {sgn: planes.solve_branch(b, costs, -sgn) for sgn in ((1.0, -1.0) if fixed_sign is None else ())}
+    b, _, branch = _branches(g, ratio_ref, up_in_camera, (1.0, -1.0))
     if fixed_sign is None:
         rots = {sgn: planes.axes(b, a, bt) for sgn, (a, bt, _) in branch.items()}
         llr = _sign_evidence(obs, s, view, g["torso_raw"], ratio_ref[0], pixel_sigma_rad, b, branch, rots)
-        if extra_llr is not None:
-            llr = llr + np.nan_to_num(extra_llr)
         x_plus, x_minus = rots[1.0][..., :, 0], rots[-1.0][..., :, 0]
+        if extra_llr is not None:
+            # Two nearly equal rotations leave the arms' costs apart by noise only: their
+            # vote counts as far as the two candidate axes are apart.
+            apart = np.arccos(np.clip(_dot(x_plus, x_minus), -1, 1)) / EXTRA_EVIDENCE_APART_RAD
+            llr = llr + np.minimum(apart, 1.0) ** 2 * np.nan_to_num(extra_llr)
         logp = transition_logp(x_plus, x_minus, MAX_YAW_RATE_RAD_S * dt_s, AXIS_NOISE_FLOOR_RAD)
         p_plus = posterior_plus(llr, logp)
         sign = np.where(viterbi_plus(llr, logp), 1.0, -1.0)
         p_wrong = np.where(sign > 0, 1.0 - p_plus, p_plus)
-        pick = lambda k: np.where(sign > 0, branch[1.0][k], branch[-1.0][k])  # noqa: E731
-        alpha, beta = pick(0), pick(1)
     else:
         sign = np.broadcast_to(np.asarray(fixed_sign, dtype=float), s.shape[:-1])
-        alpha, beta = np.full(sign.shape, np.nan), np.full(sign.shape, np.nan)
-        for sgn in (1.0, -1.0):
-            a, bt, _ = planes.solve_branch(b, costs, -sgn)
-            alpha, beta = np.where(sign == sgn, a, alpha), np.where(sign == sgn, bt, beta)
         p_wrong = np.zeros(sign.shape)
+    alpha, beta = (np.where(sign > 0, branch[1.0][k], branch[-1.0][k]) for k in (0, 1))
     rot = planes.axes(b, alpha, beta)
     torso_angle = g["torso_raw"] / np.maximum(np.cos(beta), 0.2)
     return TorsoFit(rot, np.cos(alpha), sign, p_wrong, torso_angle, ratio_ref, view, g["shoulder_rays"], g["mid_rays"])
+
+
+def _branches(g: dict, ratio_ref: np.ndarray, up: np.ndarray | None, signs: tuple) -> tuple:
+    """The planes' bases, the costs and {sign: (α, β, cost)} of each branch asked for, for
+    the smoothed observations ``g`` of :func:`_axes`. Sign +1 (the chain's "+" state): the
+    right shoulder nearer (α ≤ 0), as ``yaw_deg > 0``."""
+    b = planes.bases(g["shoulder_rays"][..., 0, :], g["shoulder_rays"][..., 1, :], g["s"], g["h"])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        costs = planes.Costs(np.log(g["widths"][..., 0] / g["torso_raw"]), np.log(g["widths"][..., 1] / g["torso_raw"]),
+                             float(np.log(ratio_ref[0])), float(np.log(ratio_ref[1])), up)
+    return b, costs, {sgn: planes.solve_branch(b, costs, -sgn) for sgn in signs}
 
 
 def _axes(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarray | None) -> dict[str, np.ndarray]:
