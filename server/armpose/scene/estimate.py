@@ -25,6 +25,10 @@ from armpose.scene.torso import FACING_RATIO_PRIOR, TorsoFit, fit_torso, observe
 from armpose.scene.types import SIDES, ArmLengths, CameraGeometry, SceneEstimate, SceneHints, camera_geometry
 
 REPLICAS = 16
+#: The shoulders' depth is smoothed over this many times ``hints.smoothing_s`` (a person's
+#: distance changes slowly; the depth from body proportions jitters with the torso's
+#: bending, ±10 % frame to frame in a tennis serve).
+DEPTH_SMOOTHING_FACTOR = 5.0
 TORSO_JOINTS = ("right_shoulder", "left_shoulder", "right_hip", "left_hip", "mid_hip", "nose")
 
 
@@ -117,7 +121,8 @@ def estimate_scene(track: BodyTrack, calibrated_camera, hints: SceneHints | None
     if ratio_ref is None and fit.ratio_ref[0] == FACING_RATIO_PRIOR:
         ratio_text = f"anthropometric {FACING_RATIO_PRIOR} (the sequence's own was more than 20 % off)"
     choice = choose_scale(hints, profile, geometry)
-    shoulders = place_shoulders(choice, fit, hints, geometry)                     # (N, 2, 3)
+    depth_sigma = DEPTH_SMOOTHING_FACTOR * sigma_frames
+    shoulders = place_shoulders(choice, fit, hints, geometry, depth_sigma)                     # (N, 2, 3)
     dims = metric_dimensions(hints.metric_points_m) if hints.metric_points_m is not None else {}
     sign_text = "nose + perspective cues, two-state chain"
     if hints.arm_sign_evidence:  # the arms vote on the turn's sign (armpose.scene.arm_evidence)
@@ -129,12 +134,12 @@ def estimate_scene(track: BodyTrack, calibrated_camera, hints: SceneHints | None
         for s in (1.0, -1.0):
             hyp = _torso_pass(geometry, fixed.points_px, fixed, hints, sigma_frames, up, fit.ratio_ref, sigma_px, fps,
                               fixed_sign=np.full(fixed.n, s))
-            hyp_shoulders = place_shoulders(choice, hyp, hints, geometry)
+            hyp_shoulders = place_shoulders(choice, hyp, hints, geometry, depth_sigma)
             costs.append(sum(best_costs(geometry.camera, fixed, side, hyp_shoulders[:, SIDES.index(side)],
                                         hyp.R_camera_body, lengths, sigma_px) for side, lengths in provisional.items()))
         fit = _torso_pass(geometry, fixed.points_px, fixed, hints, sigma_frames, up, fit.ratio_ref, sigma_px, fps,
                           extra_llr=sign_llr(costs[0], costs[1]))
-        shoulders = place_shoulders(choice, fit, hints, geometry)
+        shoulders = place_shoulders(choice, fit, hints, geometry, depth_sigma)
         sign_text += " + the arms' plausibility under each sign"
     if not np.isfinite(shoulders).all() or not (shoulders[..., 2] > 0).all():
         bad = int(np.flatnonzero(~(np.isfinite(shoulders).all(axis=(1, 2)) & (shoulders[..., 2] > 0).all(1)))[0])
@@ -145,7 +150,7 @@ def estimate_scene(track: BodyTrack, calibrated_camera, hints: SceneHints | None
     noise = rng.normal(scale=max(sigma_px, 1e-3), size=(REPLICAS,) + fixed.points_px.shape)
     rep = _torso_pass(geometry, fixed.points_px[None] + noise, fixed, hints, sigma_frames, up, fit.ratio_ref, sigma_px,
                       fps, fixed_sign=np.broadcast_to(fit.sign, (REPLICAS, fixed.n)))
-    rep_shoulders = place_shoulders(choice, rep, hints, geometry)
+    rep_shoulders = place_shoulders(choice, rep, hints, geometry, depth_sigma)
     angle = _rotation_angle_deg(rep.R_camera_body, fit.R_camera_body[None])
     psi = np.arccos(np.clip(fit.cos_yaw, 0, 1))
     r_std = np.sqrt(np.nanmean(angle**2, axis=0) + fit.p_sign_wrong * np.degrees(2 * psi) ** 2)

@@ -15,6 +15,7 @@ import numpy as np
 
 from armpose.errors import InvalidInputError
 from armpose.scene import depth
+from armpose.scene.smooth import weighted_smooth
 from armpose.scene.torso import TorsoFit
 from armpose.scene.types import CameraGeometry, SceneHints
 
@@ -101,8 +102,21 @@ def choose_scale(hints: SceneHints, profile, geometry: CameraGeometry) -> ScaleC
     return ScaleChoice("torso", None, torso, f"ASSUMED height {ASSUMED_HEIGHT_M} m (no scale hint): torso {torso:.3f} m")
 
 
-def place_shoulders(choice: ScaleChoice, fit: TorsoFit, hints: SceneHints, geometry: CameraGeometry) -> np.ndarray:
-    """(..., N, 2, 3) right and left shoulder centres [m] for the torso fit."""
+def place_shoulders(choice: ScaleChoice, fit: TorsoFit, hints: SceneHints, geometry: CameraGeometry,
+                    depth_sigma_frames: float = 0.0) -> np.ndarray:
+    """(..., N, 2, 3) right and left shoulder centres [m] for the torso fit; with
+    ``depth_sigma_frames`` the midpoint's log depth is smoothed over time (Gaussian σ
+    [frames]) and each shoulder moved along its ray by the same factor."""
+    out = _place(choice, fit, hints, geometry)
+    if depth_sigma_frames <= 0 or choice.kind == "given":
+        return out
+    log_z = np.log(np.abs(out[..., 2].mean(axis=-1)))[..., None]                  # (..., N, 1)
+    ok = np.isfinite(log_z[..., 0]).astype(float)
+    smooth = weighted_smooth(log_z, ok, depth_sigma_frames)
+    return out * np.exp(smooth - log_z)[..., None]
+
+
+def _place(choice: ScaleChoice, fit: TorsoFit, hints: SceneHints, geometry: CameraGeometry) -> np.ndarray:
     x, y = fit.R_camera_body[..., :, 0], fit.R_camera_body[..., :, 1]
     ratio = float(fit.ratio_ref[0])
     if choice.kind == "given":

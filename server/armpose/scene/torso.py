@@ -50,8 +50,9 @@ MAX_YAW_RATE_RAD_S = 9.0
 #: Frame-to-frame noise of the lateral axis [rad] that the sign chain tolerates.
 AXIS_NOISE_FLOOR_RAD = 0.03
 #: Relative spread of log(right edge / left edge) that is not perspective: a real torso
-#: bends sideways and raises a shoulder (the synthetic rigid torso has none).
-PERSPECTIVE_MODEL_SD = 0.08
+#: bends sideways and raises a shoulder (the synthetic rigid torso has none); a serve's
+#: lateral flexion changes one edge by as much as perspective does.
+PERSPECTIVE_MODEL_SD = 0.15
 #: Weight of the two branches' cost difference (foreshortening, gravity prior) as sign evidence.
 BRANCH_COST_WEIGHT = 0.0
 #: Angle between the two candidate lateral axes above which outside evidence (the arms)
@@ -304,7 +305,6 @@ def _sign_evidence(obs: TorsoObservation, s, view, torso_raw, ratio_s, sigma_rad
     # Perspective: log(right edge / left edge) ≈ −(Z_R − Z_L) / Z = −ρ (H / Z) (x · view).
     ratio = np.log(np.linalg.norm(obs.right_edge, axis=-1) / np.linalg.norm(obs.left_edge, axis=-1))
     mu = {k: -ratio_s * per_depth[k] * _dot(rots[k][..., :, 0], view) for k in branch}
-    # 8 % for a torso that is not a rigid plane (lateral bending, a raised shoulder)
     sd = np.hypot(PERSPECTIVE_MODEL_SD, 2 * sigma_rad / torso_raw)
     llr += np.where(obs.w_hips_lr > 0, gauss_llr(ratio, mu[1.0], mu[-1.0], sd), 0.0)
     return llr
