@@ -57,7 +57,7 @@ PERSPECTIVE_MODEL_SD = 0.15
 BRANCH_COST_WEIGHT = 0.0
 #: Angle between the two candidate lateral axes above which outside evidence (the arms)
 #: counts fully (below it, by the squared fraction).
-EXTRA_EVIDENCE_APART_RAD = np.radians(30.0)
+EXTRA_EVIDENCE_APART_RAD = np.radians(45.0)
 #: Quantile of the sequence's width/height ratio taken as "facing the camera".
 FACING_QUANTILE = 0.95
 #: Shoulder (joint-centre) width over torso height of an adult facing the camera
