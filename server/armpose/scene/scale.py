@@ -20,11 +20,9 @@ from armpose.scene.torso import TorsoFit
 from armpose.scene.types import CameraGeometry, SceneHints
 
 ASSUMED_HEIGHT_M = 1.70
-#: Above this cos ψ (turned by less than 14°) the width equation blends in (weight 0 → 1
-#: at cos ψ = 1), see :func:`place_shoulders`.
-MIN_COS_FOR_WIDTH = 0.97
 #: Relative depth error of the torso route (the torso bends: its length varies ±10 %), of the
-#: width route with exact axes (keypoint offsets, the scapulae), and the yaw's error [rad].
+#: width route with exact axes (keypoint offsets, the scapulae), and the yaw's error [rad]
+#: that moves the width route by tan ψ · δψ (see :func:`place_shoulders`).
 TORSO_DEPTH_SD = 0.08
 WIDTH_DEPTH_SD = 0.03
 YAW_SD_RAD = 0.1
@@ -128,16 +126,14 @@ def _place(choice: ScaleChoice, fit: TorsoFit, hints: SceneHints, geometry: Came
             raise InvalidInputError("hints.shoulder_in_camera_m", f"needs 'right' and 'left', each (N, 3): {exc}") from exc
         return np.broadcast_to(both, fit.R_camera_body.shape[:-2] + (2, 3))
     if choice.kind == "width":
-        # The width equation is exact with exact axes, but its depth moves with cos ψ
-        # (tan ψ · δψ) and with the keypoints' offsets from the joint centres (a 1 cm
-        # offset on a 36 cm width is 3 % of the depth): on real detector-like keypoints it
-        # is 2–5× worse than the torso line, which a turn does not shorten. So the width
-        # fixes the torso height through the facing ratio, and the torso line the depth;
-        # the width equation only refines frames facing the camera (cos ψ ≥ 0.97).
+        # Two routes: the width fixes the torso height through the facing ratio and the
+        # torso line (which a turn does not shorten) gives the depth, ±8 % as the trunk
+        # bends; or the width equation, exact with exact axes but moving with tan ψ · δψ
+        # and with the keypoints' offsets from the joint centres (1 cm on a 36 cm width is
+        # 3 % of the depth). They are blended by inverse variance per frame.
         z_mid = depth.from_torso_height(fit.mid_rays, y, choice.width_m / ratio)
         by_torso = depth.shoulders_from_midpoint(fit.shoulder_rays, fit.mid_rays, z_mid, x, choice.width_m)
         by_width = depth.from_shoulder_width(fit.shoulder_rays, x, choice.width_m)
-        # Inverse-variance blend: the width route's depth moves with tan α · δα.
         tan2 = (1.0 - fit.cos_yaw**2) / np.maximum(fit.cos_yaw, 1e-3) ** 2
         var_w = WIDTH_DEPTH_SD**2 + tan2 * YAW_SD_RAD**2
         w = (TORSO_DEPTH_SD**2 / (TORSO_DEPTH_SD**2 + var_w))[..., None, None]

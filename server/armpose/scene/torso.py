@@ -2,29 +2,26 @@
 
 The model (docs/TRACK.md, "Torso"):
 
-1. **Up.** The torso line (hip midpoint → shoulder midpoint) lies in the plane through
-   the optical centre and its image, of normal ``n``. The body's up axis ``y`` is the
-   direction in that plane closest to gravity when gravity is known (from the extrinsics
-   or a hint): the sideways lean is observed, the lean towards the camera is taken from
-   gravity. Without gravity, ``y`` is the direction in that plane perpendicular to the
-   viewing ray (no lean towards or away from the camera).
-2. **Lateral.** The lateral axis ``x`` is perpendicular to ``y``:
-   ``x = cos ψ · e1 + sin ψ · e2``, where ``e1`` is perpendicular to ``y`` and to the
-   viewing ray, pointing from the left to the right shoulder as the image shows them (so
-   a person seen from the back gets a body that faces away), and ``e2 = e1 × y``.
-   Foreshortening gives ``cos ψ``: the apparent shoulder and hip widths divided by the
-   apparent torso height (which a turn about ``y`` does not shorten) against the same
-   ratio when facing the camera: given by the subject's profile, else the sequence's
-   95th percentile (the subject faces the camera at some point).
-3. **The sign of ψ** (which shoulder is nearer) is what a single view leaves ambiguous.
-   Two cues vote per frame: the nose sits in front of the shoulder line, so it shifts
-   sideways by ``sin ψ`` times its forward offset; and the nearer side's shoulder-to-hip
-   edge looks longer (perspective). A two-state chain over the sequence
+1. **Planes** (:mod:`armpose.scene.planes`). The lateral axis ``x`` lies in the plane
+   through the optical centre and both shoulder keypoints, the up axis ``y`` (⊥ x) in the
+   plane through the centre and the torso line's image (hip midpoint → shoulder
+   midpoint): a one-parameter curve of rotations with two branches, one per sign of the
+   turn (which shoulder is nearer). On each branch the foreshortening picks the point
+   (apparent shoulder and hip widths over the apparent torso height against the same
+   ratio facing the camera: the profile's, else the sequence's 95th percentile, with the
+   planes' own lean), gravity (from the extrinsics or a hint) being a soft prior on ``y``
+   (a trunk bends sideways and backwards), without gravity a prior against leaning
+   towards or away from the camera. A shoulder line that tilts nearly vertical in the
+   image is then what it looks like, not a turn.
+2. **The sign** (which branch) is what a single view leaves ambiguous. Cues vote per
+   frame, each observation against what each branch's axes predict: the nose sits in
+   front of the shoulder line, so it shifts sideways; the nearer side's shoulder-to-hip
+   edge looks longer (perspective); outside evidence (the arms) counts as far as the two
+   candidates are apart. A two-state chain over the sequence
    (:mod:`armpose.scene.sign_chain`) accumulates them, its transitions the torso's turn
-   between the two candidate axes of consecutive frames (free near ψ = 0, and following
-   the body through edge-on); its Viterbi path is the sign, its posterior enters the
-   uncertainty.
-4. **Smoothing.** The observations (rays of the midpoints and of the shoulder and hip
+   between the two candidate lateral axes of consecutive frames; its Viterbi path is the
+   sign, its posterior enters the uncertainty.
+3. **Smoothing.** The observations (rays of the midpoints and of the shoulder and hip
    lines) are smoothed over time with confidence weights before the geometry.
 
 Everything works on arrays with any leading dimensions (..., N, ·) so that the
