@@ -214,8 +214,10 @@ def _branches(g: dict, ratio_ref: np.ndarray, up: np.ndarray | None, signs: tupl
 
 
 def _axes(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarray | None) -> dict[str, np.ndarray]:
-    """Smoothed observations → up axis, frontal basis (e1, e2), apparent torso angle and
-    width / height ratios (steps 1–2 of the module docstring, before ψ)."""
+    """Smoothed observations: the midpoints' and shoulders' rays, the apparent widths and
+    torso angle that the planes take (:func:`_branches`), and the width / height ratios
+    with gravity's lean (the facing ratio's first pass: ``e1`` perpendicular to gravity's
+    up and to the view, the torso angle corrected for that up's lean)."""
     sm = lambda v, w: weighted_smooth(v, w, sigma_frames)  # noqa: E731
     s, h = sm(obs.shoulder_mid, obs.w_shoulder), sm(obs.hip_mid, obs.w_hip)
     a_s, a_h = sm(obs.shoulder_line, obs.w_shoulder), sm(obs.hip_line, obs.w_hips_lr)
@@ -236,7 +238,6 @@ def _axes(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarray |
     e1 = unit(np.cross(y, v))
     lateral = np.where(np.isfinite(a_s).all(axis=-1, keepdims=True), a_s, a_h)
     e1 = np.where((_dot(e1, lateral) < 0)[..., None], -e1, e1)
-    e2 = np.cross(e1, y)
     # Apparent sizes as angles; the torso's is corrected for a lean towards the camera.
     lean = np.linalg.norm(y - _dot(y, view)[..., None] * view, axis=-1)
     torso_angle = np.linalg.norm(np.cross(s_hat, h_hat), axis=-1) / np.maximum(lean, 0.2)
