@@ -15,13 +15,17 @@ import numpy as np
 
 from armpose.errors import InvalidInputError
 from armpose.scene import depth
+from armpose.scene.smooth import weighted_smooth
 from armpose.scene.torso import TorsoFit
 from armpose.scene.types import CameraGeometry, SceneHints
 
 ASSUMED_HEIGHT_M = 1.70
-#: Above this cos ψ (turned by less than 14°) the width equation blends in (weight 0 → 1
-#: at cos ψ = 1), see :func:`place_shoulders`.
-MIN_COS_FOR_WIDTH = 0.97
+#: Relative depth error of the torso route (the torso bends: its length varies ±10 %), of the
+#: width route with exact axes (keypoint offsets, the scapulae), and the yaw's error [rad]
+#: that moves the width route by tan ψ · δψ (see :func:`place_shoulders`).
+TORSO_DEPTH_SD = 0.08
+WIDTH_DEPTH_SD = 0.03
+YAW_SD_RAD = 0.1
 
 
 @dataclass
@@ -96,8 +100,21 @@ def choose_scale(hints: SceneHints, profile, geometry: CameraGeometry) -> ScaleC
     return ScaleChoice("torso", None, torso, f"ASSUMED height {ASSUMED_HEIGHT_M} m (no scale hint): torso {torso:.3f} m")
 
 
-def place_shoulders(choice: ScaleChoice, fit: TorsoFit, hints: SceneHints, geometry: CameraGeometry) -> np.ndarray:
-    """(..., N, 2, 3) right and left shoulder centres [m] for the torso fit."""
+def place_shoulders(choice: ScaleChoice, fit: TorsoFit, hints: SceneHints, geometry: CameraGeometry,
+                    depth_sigma_frames: float = 0.0) -> np.ndarray:
+    """(..., N, 2, 3) right and left shoulder centres [m] for the torso fit; with
+    ``depth_sigma_frames`` the midpoint's log depth is smoothed over time (Gaussian σ
+    [frames]) and each shoulder moved along its ray by the same factor."""
+    out = _place(choice, fit, hints, geometry)
+    if depth_sigma_frames <= 0 or choice.kind == "given":
+        return out
+    log_z = np.log(np.abs(out[..., 2].mean(axis=-1)))[..., None]                  # (..., N, 1)
+    ok = np.isfinite(log_z[..., 0]).astype(float)
+    smooth = weighted_smooth(log_z, ok, depth_sigma_frames)
+    return out * np.exp(smooth - log_z)[..., None]
+
+
+def _place(choice: ScaleChoice, fit: TorsoFit, hints: SceneHints, geometry: CameraGeometry) -> np.ndarray:
     x, y = fit.R_camera_body[..., :, 0], fit.R_camera_body[..., :, 1]
     ratio = float(fit.ratio_ref[0])
     if choice.kind == "given":
@@ -109,16 +126,17 @@ def place_shoulders(choice: ScaleChoice, fit: TorsoFit, hints: SceneHints, geome
             raise InvalidInputError("hints.shoulder_in_camera_m", f"needs 'right' and 'left', each (N, 3): {exc}") from exc
         return np.broadcast_to(both, fit.R_camera_body.shape[:-2] + (2, 3))
     if choice.kind == "width":
-        # The width equation is exact with exact axes, but its depth moves with cos ψ
-        # (tan ψ · δψ) and with the keypoints' offsets from the joint centres (a 1 cm
-        # offset on a 36 cm width is 3 % of the depth): on real detector-like keypoints it
-        # is 2–5× worse than the torso line, which a turn does not shorten. So the width
-        # fixes the torso height through the facing ratio, and the torso line the depth;
-        # the width equation only refines frames facing the camera (cos ψ ≥ 0.97).
+        # Two routes: the width fixes the torso height through the facing ratio and the
+        # torso line (which a turn does not shorten) gives the depth, ±8 % as the trunk
+        # bends; or the width equation, exact with exact axes but moving with tan ψ · δψ
+        # and with the keypoints' offsets from the joint centres (1 cm on a 36 cm width is
+        # 3 % of the depth). They are blended by inverse variance per frame.
         z_mid = depth.from_torso_height(fit.mid_rays, y, choice.width_m / ratio)
         by_torso = depth.shoulders_from_midpoint(fit.shoulder_rays, fit.mid_rays, z_mid, x, choice.width_m)
         by_width = depth.from_shoulder_width(fit.shoulder_rays, x, choice.width_m)
-        w = np.clip((fit.cos_yaw - MIN_COS_FOR_WIDTH) / (1.0 - MIN_COS_FOR_WIDTH), 0.0, 1.0)[..., None, None]
+        tan2 = (1.0 - fit.cos_yaw**2) / np.maximum(fit.cos_yaw, 1e-3) ** 2
+        var_w = WIDTH_DEPTH_SD**2 + tan2 * YAW_SD_RAD**2
+        w = (TORSO_DEPTH_SD**2 / (TORSO_DEPTH_SD**2 + var_w))[..., None, None]
         return np.where(np.isfinite(by_width), w * by_width + (1 - w) * by_torso, by_torso)
     if choice.kind == "floor":
         up_w = np.asarray(hints.up_in_world, float)

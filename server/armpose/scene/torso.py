@@ -2,29 +2,26 @@
 
 The model (docs/TRACK.md, "Torso"):
 
-1. **Up.** The torso line (hip midpoint → shoulder midpoint) lies in the plane through
-   the optical centre and its image, of normal ``n``. The body's up axis ``y`` is the
-   direction in that plane closest to gravity when gravity is known (from the extrinsics
-   or a hint): the sideways lean is observed, the lean towards the camera is taken from
-   gravity. Without gravity, ``y`` is the direction in that plane perpendicular to the
-   viewing ray (no lean towards or away from the camera).
-2. **Lateral.** The lateral axis ``x`` is perpendicular to ``y``:
-   ``x = cos ψ · e1 + sin ψ · e2``, where ``e1`` is perpendicular to ``y`` and to the
-   viewing ray, pointing from the left to the right shoulder as the image shows them (so
-   a person seen from the back gets a body that faces away), and ``e2 = e1 × y``.
-   Foreshortening gives ``cos ψ``: the apparent shoulder and hip widths divided by the
-   apparent torso height (which a turn about ``y`` does not shorten) against the same
-   ratio when facing the camera: given by the subject's profile, else the sequence's
-   95th percentile (the subject faces the camera at some point).
-3. **The sign of ψ** (which shoulder is nearer) is what a single view leaves ambiguous.
-   Two cues vote per frame: the nose sits in front of the shoulder line, so it shifts
-   sideways by ``sin ψ`` times its forward offset; and the nearer side's shoulder-to-hip
-   edge looks longer (perspective). A two-state chain over the sequence
+1. **Planes** (:mod:`armpose.scene.planes`). The lateral axis ``x`` lies in the plane
+   through the optical centre and both shoulder keypoints, the up axis ``y`` (⊥ x) in the
+   plane through the centre and the torso line's image (hip midpoint → shoulder
+   midpoint): a one-parameter curve of rotations with two branches, one per sign of the
+   turn (which shoulder is nearer). On each branch the foreshortening picks the point
+   (apparent shoulder and hip widths over the apparent torso height against the same
+   ratio facing the camera: the profile's, else the sequence's 95th percentile, with the
+   planes' own lean), gravity (from the extrinsics or a hint) being a soft prior on ``y``
+   (a trunk bends sideways and backwards), without gravity a prior against leaning
+   towards or away from the camera. A shoulder line that tilts nearly vertical in the
+   image is then what it looks like, not a turn.
+2. **The sign** (which branch) is what a single view leaves ambiguous. Cues vote per
+   frame, each observation against what each branch's axes predict: the nose sits in
+   front of the shoulder line, so it shifts sideways; the nearer side's shoulder-to-hip
+   edge looks longer (perspective); outside evidence (the arms) counts as far as the two
+   candidates are apart. A two-state chain over the sequence
    (:mod:`armpose.scene.sign_chain`) accumulates them, its transitions the torso's turn
-   between the two candidate axes of consecutive frames (free near ψ = 0, and following
-   the body through edge-on); its Viterbi path is the sign, its posterior enters the
-   uncertainty.
-4. **Smoothing.** The observations (rays of the midpoints and of the shoulder and hip
+   between the two candidate lateral axes of consecutive frames; its Viterbi path is the
+   sign, its posterior enters the uncertainty.
+3. **Smoothing.** The observations (rays of the midpoints and of the shoulder and hip
    lines) are smoothed over time with confidence weights before the geometry.
 
 Everything works on arrays with any leading dimensions (..., N, ·) so that the
@@ -37,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from armpose.scene import planes
 from armpose.scene.sign_chain import posterior_plus, transition_logp, viterbi_plus
 from armpose.scene.smooth import robust_sd, weighted_smooth
 from armpose.solver.frames import unit
@@ -45,12 +43,18 @@ from armpose.solver.frames import unit
 NOSE_FORWARD_PER_TORSO = 0.2
 #: How fast a torso may turn about its up axis [rad/s] (sets the sign chain's turn cost):
 #: a sport's trunk (the tennis serve of armpose.realmotion) turns faster than 3 rad/s.
-MAX_YAW_RATE_RAD_S = 6.0
+MAX_YAW_RATE_RAD_S = 9.0
 #: Frame-to-frame noise of the lateral axis [rad] that the sign chain tolerates.
 AXIS_NOISE_FLOOR_RAD = 0.03
 #: Relative spread of log(right edge / left edge) that is not perspective: a real torso
-#: bends sideways and raises a shoulder (the synthetic rigid torso has none).
-PERSPECTIVE_MODEL_SD = 0.08
+#: bends sideways and raises a shoulder (the synthetic rigid torso has none); a serve's
+#: lateral flexion changes one edge by as much as perspective does.
+PERSPECTIVE_MODEL_SD = 0.15
+#: Weight of the two branches' cost difference (foreshortening, gravity prior) as sign evidence.
+BRANCH_COST_WEIGHT = 0.0
+#: Angle between the two candidate lateral axes above which outside evidence (the arms)
+#: counts fully (below it, by the squared fraction).
+EXTRA_EVIDENCE_APART_RAD = np.radians(45.0)
 #: Quantile of the sequence's width/height ratio taken as "facing the camera".
 FACING_QUANTILE = 0.95
 #: Shoulder (joint-centre) width over torso height of an adult facing the camera
@@ -62,6 +66,8 @@ FACING_PRIOR_TOLERANCE = 0.2
 RATIO_SMOOTHING_FRAMES = 2.0
 #: How many noise standard deviations the facing quantile sits above the true ratio.
 RATIO_NOISE_Z = 0.5
+#: Passes of the facing ratio with the planes' lean (:func:`fit_torso`).
+FACING_ITERATIONS = 1
 
 
 @dataclass
@@ -150,7 +156,7 @@ def fit_torso(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarr
             :mod:`armpose.scene.arm_evidence`), added to the cues'.
     """
     g = _axes(obs, sigma_frames, up_in_camera)
-    s, y, e1, e2, view, torso_angle, ratios = (g[k] for k in ("s", "y", "e1", "e2", "view", "torso_angle", "ratios"))
+    s, view = g["s"], g["view"]
     if ratio_ref is None:
         # The facing ratio from lightly smoothed frames: heavy smoothing flattens the
         # peak of the ratio (a turn passes through "facing" quickly), and arccos is steep
@@ -164,32 +170,54 @@ def fit_torso(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarr
         light_sigma = min(sigma_frames, RATIO_SMOOTHING_FRAMES)
         noise = noise / np.sqrt(2.0 * np.sqrt(np.pi) * light_sigma) if light_sigma > 0 else noise
         ratio_ref = facing_ratio(light["ratios"], obs.w_shoulder, obs.w_hips_lr, RATIO_NOISE_Z * noise)
+        # That ratio corrects the torso's apparent height with gravity's lean, which a
+        # bending trunk does not follow: redo it with the planes' own lean (β).
+        for _ in range(FACING_ITERATIONS):
+            _, _, light_branch = _branches(light, ratio_ref, up_in_camera, (1.0, -1.0))
+            lower = light_branch[1.0][2] <= light_branch[-1.0][2]
+            cos_b = np.cos(np.where(lower, light_branch[1.0][1], light_branch[-1.0][1]))
+            ratios = light["widths"] / (light["torso_raw"] / np.maximum(cos_b, 0.2))[..., None]
+            ratio_ref = facing_ratio(ratios, obs.w_shoulder, obs.w_hips_lr, RATIO_NOISE_Z * noise)
     ratio_ref = np.asarray(ratio_ref, dtype=float)
-    cos_parts = ratios / ratio_ref
-    weight = np.stack([np.isfinite(cos_parts[..., 0]) * 2.0, np.isfinite(cos_parts[..., 1]) * 1.0], axis=-1)
-    cos_yaw = np.clip(np.nansum(np.nan_to_num(cos_parts) * weight, axis=-1) / np.maximum(weight.sum(-1), 1e-9), 0, 1)
-    sin_abs = np.sqrt(1.0 - cos_yaw**2)
+    b, _, branch = _branches(g, ratio_ref, up_in_camera, (1.0, -1.0))
     if fixed_sign is None:
-        llr = _sign_evidence(obs, s, y, e1, e2, view, torso_angle, ratio_ref[0], sin_abs, pixel_sigma_rad)
+        rots = {sgn: planes.axes(b, a, bt) for sgn, (a, bt, _) in branch.items()}
+        llr = _sign_evidence(obs, s, view, g["torso_raw"], ratio_ref[0], pixel_sigma_rad, b, branch, rots)
+        x_plus, x_minus = rots[1.0][..., :, 0], rots[-1.0][..., :, 0]
         if extra_llr is not None:
-            llr = llr + np.nan_to_num(extra_llr)
-        x_plus = cos_yaw[..., None] * e1 + sin_abs[..., None] * e2
-        x_minus = cos_yaw[..., None] * e1 - sin_abs[..., None] * e2
+            # Two nearly equal rotations leave the arms' costs apart by noise only: their
+            # vote counts as far as the two candidate axes are apart.
+            apart = np.arccos(np.clip(_dot(x_plus, x_minus), -1, 1)) / EXTRA_EVIDENCE_APART_RAD
+            llr = llr + np.minimum(apart, 1.0) ** 2 * np.nan_to_num(extra_llr)
         logp = transition_logp(x_plus, x_minus, MAX_YAW_RATE_RAD_S * dt_s, AXIS_NOISE_FLOOR_RAD)
         p_plus = posterior_plus(llr, logp)
         sign = np.where(viterbi_plus(llr, logp), 1.0, -1.0)
         p_wrong = np.where(sign > 0, 1.0 - p_plus, p_plus)
     else:
-        sign, p_wrong = np.asarray(fixed_sign, dtype=float), np.zeros(cos_yaw.shape)
-    x = cos_yaw[..., None] * e1 + (sign * sin_abs)[..., None] * e2
-    z = np.cross(x, y)
-    rot = np.stack([x, y, z], axis=-1)
-    return TorsoFit(rot, cos_yaw, sign, p_wrong, torso_angle, ratio_ref, view, g["shoulder_rays"], g["mid_rays"])
+        sign = np.broadcast_to(np.asarray(fixed_sign, dtype=float), s.shape[:-1])
+        p_wrong = np.zeros(sign.shape)
+    alpha, beta = (np.where(sign > 0, branch[1.0][k], branch[-1.0][k]) for k in (0, 1))
+    rot = planes.axes(b, alpha, beta)
+    torso_angle = g["torso_raw"] / np.maximum(np.cos(beta), 0.2)
+    return TorsoFit(rot, np.cos(alpha), sign, p_wrong, torso_angle, ratio_ref, view, g["shoulder_rays"], g["mid_rays"])
+
+
+def _branches(g: dict, ratio_ref: np.ndarray, up: np.ndarray | None, signs: tuple) -> tuple:
+    """The planes' bases, the costs and {sign: (α, β, cost)} of each branch asked for, for
+    the smoothed observations ``g`` of :func:`_axes`. Sign +1 (the chain's "+" state): the
+    right shoulder nearer (α ≤ 0), as ``yaw_deg > 0``."""
+    b = planes.bases(g["shoulder_rays"][..., 0, :], g["shoulder_rays"][..., 1, :], g["s"], g["h"])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        costs = planes.Costs(np.log(g["widths"][..., 0] / g["torso_raw"]), np.log(g["widths"][..., 1] / g["torso_raw"]),
+                             float(np.log(ratio_ref[0])), float(np.log(ratio_ref[1])), up)
+    return b, costs, {sgn: planes.solve_branch(b, costs, -sgn) for sgn in signs}
 
 
 def _axes(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarray | None) -> dict[str, np.ndarray]:
-    """Smoothed observations → up axis, frontal basis (e1, e2), apparent torso angle and
-    width / height ratios (steps 1–2 of the module docstring, before ψ)."""
+    """Smoothed observations: the midpoints' and shoulders' rays, the apparent widths and
+    torso angle that the planes take (:func:`_branches`), and the width / height ratios
+    with gravity's lean (the facing ratio's first pass: ``e1`` perpendicular to gravity's
+    up and to the view, the torso angle corrected for that up's lean)."""
     sm = lambda v, w: weighted_smooth(v, w, sigma_frames)  # noqa: E731
     s, h = sm(obs.shoulder_mid, obs.w_shoulder), sm(obs.hip_mid, obs.w_hip)
     a_s, a_h = sm(obs.shoulder_line, obs.w_shoulder), sm(obs.hip_line, obs.w_hips_lr)
@@ -210,7 +238,6 @@ def _axes(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarray |
     e1 = unit(np.cross(y, v))
     lateral = np.where(np.isfinite(a_s).all(axis=-1, keepdims=True), a_s, a_h)
     e1 = np.where((_dot(e1, lateral) < 0)[..., None], -e1, e1)
-    e2 = np.cross(e1, y)
     # Apparent sizes as angles; the torso's is corrected for a lean towards the camera.
     lean = np.linalg.norm(y - _dot(y, view)[..., None] * view, axis=-1)
     torso_angle = np.linalg.norm(np.cross(s_hat, h_hat), axis=-1) / np.maximum(lean, 0.2)
@@ -218,7 +245,11 @@ def _axes(obs: TorsoObservation, sigma_frames: float, up_in_camera: np.ndarray |
     # the smoothed midpoint and line), along e1.
     width_s = np.abs(_dot(unit(s + a_s / 2) - unit(s - a_s / 2), e1))
     width_h = np.abs(_dot(unit(h + a_h / 2) - unit(h - a_h / 2), e1))
-    return {"s": s, "y": y, "e1": e1, "e2": e2, "view": view, "torso_angle": torso_angle,
+    # Full apparent widths (the angles between the two sides' rays) for the plane geometry.
+    widths = np.stack([np.linalg.norm(unit(s + a_s / 2) - unit(s - a_s / 2), axis=-1),
+                       np.linalg.norm(unit(h + a_h / 2) - unit(h - a_h / 2), axis=-1)], axis=-1)
+    return {"s": s, "h": np.where(has_hip[..., None], h, s + np.array([0.0, 0.3, 0.0])), "view": view,
+            "torso_raw": np.linalg.norm(np.cross(s_hat, h_hat), axis=-1), "widths": widths,
             "ratios": np.stack([width_s / torso_angle, width_h / torso_angle], axis=-1),
             "shoulder_rays": np.stack([s + a_s / 2, s - a_s / 2], axis=-2), "mid_rays": np.stack([s, h], axis=-2)}
 
@@ -251,21 +282,27 @@ def _quantile(values: np.ndarray, weights: np.ndarray) -> float:
     return float(np.quantile(v[ok], FACING_QUANTILE)) if ok.sum() >= 1 else np.nan
 
 
-def _sign_evidence(obs: TorsoObservation, s, y, e1, e2, view, torso_angle, ratio_s, sin_abs, sigma_rad) -> np.ndarray:
-    """Per-frame log-likelihood ratio of ψ > 0 against ψ < 0 (Gaussian cues, see module)."""
-    llr = np.zeros(sin_abs.shape)
-    # Nose: lateral offset over the torso height ≈ NOSE_FORWARD_PER_TORSO · sin ψ; the head
-    # turns on its own, hence the floor of 0.1 on its spread.
-    nose = unit(obs.nose) - unit(s)
-    cue = _dot(nose, e1) / torso_angle
-    sd = np.hypot(0.1, np.sqrt(2) * sigma_rad / torso_angle)
-    k = NOSE_FORWARD_PER_TORSO * sin_abs
-    llr += np.where(obs.w_nose > 0, np.nan_to_num(2 * k * cue / sd**2), 0.0)
-    # Perspective: log(right edge / left edge) ≈ −(Z_R − Z_L) / Z, Z_R − Z_L = W sin ψ (e2 · view).
+def _sign_evidence(obs: TorsoObservation, s, view, torso_raw, ratio_s, sigma_rad, b, branch, rots) -> np.ndarray:
+    """Per-frame log-likelihood ratio of the state "+" (right shoulder nearer) against "−":
+    each cue's observation against what each state's axes predict (Gaussian), and the
+    difference of the two branches' own costs (foreshortening and the gravity prior)."""
+    def gauss_llr(obs_value, mu_plus, mu_minus, sd):
+        return np.nan_to_num(((obs_value - mu_minus) ** 2 - (obs_value - mu_plus) ** 2) / (2 * sd**2))
+
+    betas = {k: branch[k][1] for k in branch}
+    per_depth = {k: torso_raw / np.maximum(np.cos(betas[k]), 0.2) for k in branch}   # ≈ H / Z
+    llr = BRANCH_COST_WEIGHT * np.nan_to_num(branch[-1.0][2] - branch[1.0][2])
+    # Nose: in front of the shoulder line by NOSE_FORWARD_PER_TORSO · H, seen across the
+    # torso line's image (the head turns on its own: a floor of 0.1 on its spread).
+    across = unit(np.cross(b.p, b.v))
+    across = np.where((_dot(across, b.u1) < 0)[..., None], -across, across)
+    cue = _dot(unit(obs.nose) - unit(s), across) / torso_raw
+    mu = {k: NOSE_FORWARD_PER_TORSO * _dot(-rots[k][..., :, 2], across) * per_depth[k] / torso_raw for k in branch}
+    sd = np.hypot(0.1, np.sqrt(2) * sigma_rad / torso_raw)
+    llr += np.where(obs.w_nose > 0, gauss_llr(cue, mu[1.0], mu[-1.0], sd), 0.0)
+    # Perspective: log(right edge / left edge) ≈ −(Z_R − Z_L) / Z = −ρ (H / Z) (x · view).
     ratio = np.log(np.linalg.norm(obs.right_edge, axis=-1) / np.linalg.norm(obs.left_edge, axis=-1))
-    width = ratio_s * torso_angle
-    cue = -ratio * np.sign(_dot(e2, view)) / width
-    # 8 % for a torso that is not a rigid plane (lateral bending, a raised shoulder)
-    sd = np.hypot(PERSPECTIVE_MODEL_SD, 2 * sigma_rad / torso_angle) / width
-    llr += np.where(obs.w_hips_lr > 0, np.nan_to_num(2 * sin_abs * cue / sd**2), 0.0)
+    mu = {k: -ratio_s * per_depth[k] * _dot(rots[k][..., :, 0], view) for k in branch}
+    sd = np.hypot(PERSPECTIVE_MODEL_SD, 2 * sigma_rad / torso_raw)
+    llr += np.where(obs.w_hips_lr > 0, gauss_llr(ratio, mu[1.0], mu[-1.0], sd), 0.0)
     return llr
