@@ -35,7 +35,7 @@ from armpose.prior import decoder_weights, rerank  # noqa: E402
 from armpose.realmotion import load_trial  # noqa: E402
 from armpose.realmotion.cameras import VIEWPOINTS, camera_setups  # noqa: E402
 from armpose.realmotion.evaluate import ArmTruth, oracle  # noqa: E402
-from armpose.realmotion.observation import ObservationModel, observe  # noqa: E402
+from armpose.realmotion.observation import ObservationModel, observation_seed, observe  # noqa: E402
 from armpose.realmotion.priors import fit_motion, fit_prior  # noqa: E402
 from armpose.sequence import decode  # noqa: E402
 from armpose.sequence.costs import MotionCost, candidate_arrays  # noqa: E402
@@ -88,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
             trial = load_trial(name)
             for vp in args.viewpoints.split(","):
                 for k, setup in enumerate(camera_setups(vp, 2, args.seed)):
-                    obs = observe(trial, setup, args.seed + 1000 * k + int(10 * sigma),
+                    obs = observe(trial, setup, observation_seed(args.seed, vp, k, sigma),
                                   ObservationModel(pixel_sigma_px=sigma))
                     options = SolveOptions(pixel_sigma_px=sigma, keep_wrist_misses=True, covariance=True)
                     for side, arm in obs.arms.items():
