@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import importlib.util
+from pathlib import Path
+
 import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
 
 
 def assert_close(actual, expected, tol: float, what: str = "") -> None:
@@ -33,3 +38,11 @@ def run_cli(args, capsys, stdin_text: str | None = None) -> tuple[int, str, str]
         sys.stdin = old_stdin
     out = capsys.readouterr()
     return code, out.out, out.err
+
+
+def load_tool(name: str):
+    """The module ``tools/<name>.py`` (the vector generators are scripts, not a package)."""
+    spec = importlib.util.spec_from_file_location(name, REPO / "tools" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

@@ -12,12 +12,12 @@ the same files (client/cpp/tests/track_vectors_test.cpp, client/go/armpose/track
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import load_tool
 from test_service_support import client, server_port  # noqa: F401 - fixtures
 
 REPO = Path(__file__).resolve().parents[1]
@@ -26,14 +26,7 @@ INDEX = json.loads((VECTORS / "index.json").read_text(encoding="utf-8"))
 NAMES = [e["name"] for e in INDEX["vectors"]]
 
 
-def _load_generator():
-    spec = importlib.util.spec_from_file_location("gen_track_vectors", REPO / "tools" / "gen_track_vectors.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-gen = _load_generator()
+gen = load_tool("gen_track_vectors")
 
 
 def load(name: str) -> dict:

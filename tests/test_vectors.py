@@ -9,24 +9,17 @@ tests read them).
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
+from helpers import load_tool
 
 REPO = Path(__file__).resolve().parents[1]
 VECTORS = REPO / "tests" / "vectors"
 
 
-def _load_generator():
-    spec = importlib.util.spec_from_file_location("gen_vectors", REPO / "tools" / "gen_vectors.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-gen = _load_generator()
+gen = load_tool("gen_vectors")
 
 
 @pytest.fixture(scope="module")

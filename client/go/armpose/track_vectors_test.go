@@ -10,7 +10,6 @@ import (
 	"context"
 	"encoding/json"
 	"math"
-	"os"
 	"path/filepath"
 	"slices"
 	"testing"
@@ -54,27 +53,12 @@ type trackVector struct {
 func loadTrackVectors(t *testing.T) []trackVector {
 	t.Helper()
 	dir := filepath.Join(vectorsDir(), "track_body")
-	raw, err := os.ReadFile(filepath.Join(dir, "index.json"))
-	if err != nil {
-		t.Fatalf("read index: %v", err)
-	}
-	var index struct {
-		Vectors []struct {
-			File string `json:"file"`
-		} `json:"vectors"`
-	}
-	if err := json.Unmarshal(raw, &index); err != nil {
-		t.Fatal(err)
-	}
+	names, files := readIndexed(t, dir)
 	var out []trackVector
-	for _, e := range index.Vectors {
-		b, err := os.ReadFile(filepath.Join(dir, e.File))
-		if err != nil {
-			t.Fatal(err)
-		}
+	for i, b := range files {
 		var v trackVector
 		if err := json.Unmarshal(b, &v); err != nil {
-			t.Fatalf("%s: %v", e.File, err)
+			t.Fatalf("%s: %v", names[i], err)
 		}
 		out = append(out, v)
 	}

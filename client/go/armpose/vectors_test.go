@@ -95,9 +95,11 @@ func vectorsDir() string {
 	return filepath.Join("..", "..", "..", "tests", "vectors")
 }
 
-func loadVectors(t *testing.T) []vector {
+// readIndexed returns the files listed in dir/index.json ({"vectors": [{"file": ...}]}),
+// read in index order, with their names.
+func readIndexed(t *testing.T, dir string) (names []string, files [][]byte) {
 	t.Helper()
-	raw, err := os.ReadFile(filepath.Join(vectorsDir(), "index.json"))
+	raw, err := os.ReadFile(filepath.Join(dir, "index.json"))
 	if err != nil {
 		t.Fatalf("read index: %v", err)
 	}
@@ -109,15 +111,24 @@ func loadVectors(t *testing.T) []vector {
 	if err := json.Unmarshal(raw, &index); err != nil {
 		t.Fatal(err)
 	}
-	var out []vector
 	for _, e := range index.Vectors {
-		b, err := os.ReadFile(filepath.Join(vectorsDir(), e.File))
+		b, err := os.ReadFile(filepath.Join(dir, e.File))
 		if err != nil {
 			t.Fatal(err)
 		}
+		names, files = append(names, e.File), append(files, b)
+	}
+	return names, files
+}
+
+func loadVectors(t *testing.T) []vector {
+	t.Helper()
+	names, files := readIndexed(t, vectorsDir())
+	var out []vector
+	for i, b := range files {
 		var v vector
 		if err := json.Unmarshal(b, &v); err != nil {
-			t.Fatalf("%s: %v", e.File, err)
+			t.Fatalf("%s: %v", names[i], err)
 		}
 		out = append(out, v)
 	}
