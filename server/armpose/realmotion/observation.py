@@ -145,6 +145,13 @@ class Observation:
             np.where(ok[:, None, None], rot, np.eye(3)), np.where(ok, conf_e, 0.0), np.where(ok, conf_w, 0.0), side)
 
 
+def arm_events(obs: "Observation", side: str) -> np.ndarray:
+    """(N,) frames whose observation of the ``side`` arm is itself wrong: its elbow or wrist
+    keypoint (as labelled) is an outlier, or the arm labels are swapped."""
+    own = obs.outlier[:, [TRACK_JOINTS.index(f"{side}_{j}") for j in ("elbow", "wrist")]].any(axis=1)
+    return obs.swapped | own
+
+
 def _ou(rng: np.random.Generator, dt_s: np.ndarray, sd: float, tau_s: float, shape: tuple) -> np.ndarray:
     """Ornstein–Uhlenbeck samples (N, *shape): stationary std ``sd``, correlation time ``tau_s``."""
     n = dt_s.shape[0] + 1
@@ -169,6 +176,15 @@ def _runs(rng: np.random.Generator, n: int, rate: float, lengths: tuple[int, int
 
 def _to_camera(R: np.ndarray, t: np.ndarray, points: np.ndarray) -> np.ndarray:
     return points @ R.T + t
+
+
+def observation_seed(seed: int, viewpoint: str, setup: int, pixel_sigma_px: float) -> int:
+    """The noise seed of one benchmark case: independent draws for every (seed, viewpoint,
+    setup, σ). (The benchmark once used ``seed + 1000 · setup + 10 σ``: the viewpoints
+    repeated the same given-length and shoulder errors, and the tuning seed 1000's setup 0
+    drew the reported seed 0's setup 1 noise.)"""
+    words = [seed, sum(ord(c) << (8 * i) for i, c in enumerate(viewpoint)), setup, int(round(10 * pixel_sigma_px))]
+    return int(np.random.SeedSequence(words).generate_state(1)[0])
 
 
 def observe(trial: MotionTrial, camera_setup: CameraSetup, seed: int,
