@@ -67,7 +67,10 @@ def run_one(seed: int, sigma: float, hint: str, frames: int, solver: ArmPose) ->
     hints = {"width exact": SceneHints(shoulder_width_m=tpl.shoulder_width_m),
              "width ±1 cm": SceneHints(shoulder_width_m=tpl.shoulder_width_m + width_error),
              "height": SceneHints(height_m=tpl.torso_height_m / 0.28 * ratio_error + 0.02 * rng.standard_normal())}[hint]
-    result = run_track(track, truth.camera, TrackOptions(hints=hints, pixel_sigma_px=max(sigma, 1.0)))
+    # The comfort ranking on both sides of the comparison: the synthetic gestures are drawn
+    # around the comfort posture (armpose.synthetic), and the given-scene rows below decode
+    # the solver's own (comfort) ranking; run_track's default (adapted) is for real motion.
+    result = run_track(track, truth.camera, TrackOptions(hints=hints, pixel_sigma_px=max(sigma, 1.0), ranking="comfort"))
     out = {"est_e": [], "est_w": [], "giv_e": [], "giv_w": [], "len": [], "shoulder": [], "aligned": []}
     options = SolveOptions(pixel_sigma_px=max(sigma, 1.0), keep_wrist_misses=True, covariance=True)
     fixed = result.scene.track  # the same corrected keypoints for both
