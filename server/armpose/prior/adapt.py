@@ -25,7 +25,7 @@ import numpy as np
 
 from armpose.model.spec import ArmModelSpec
 from armpose.prior.density import PosturePrior, directions
-from armpose.prior.rerank import PriorRankingOptions, rerank
+from armpose.prior.rerank import PriorRankingOptions, plausibility, rerank
 from armpose.solver.inputs import BatchInput, SolveOptions
 from armpose.solver.solution import BatchSolution
 
@@ -81,5 +81,6 @@ def rerank_adapted(spec: ArmModelSpec, solution: BatchSolution, inp: BatchInput,
                    aopts: AdaptOptions = AdaptOptions()) -> BatchSolution:
     """:func:`armpose.prior.rerank` with the prior adapted to this sequence (module doc).
     ``solution`` is the solver's (covariance on), ``inp`` its input: a whole sequence of one arm."""
-    first = rerank(spec, solution, inp, options, prior, ropts)
-    return rerank(spec, solution, inp, options, adapt_prior(prior, first, inp.side, aopts), ropts)
+    parts = plausibility(spec, solution, inp, options, ropts)   # the same for both priors: once
+    first = rerank(spec, solution, inp, options, prior, ropts, parts)
+    return rerank(spec, solution, inp, options, adapt_prior(prior, first, inp.side, aopts), ropts, parts)

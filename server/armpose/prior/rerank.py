@@ -140,11 +140,14 @@ def plausibility(spec: ArmModelSpec, solution: BatchSolution, inp: BatchInput, o
 
 
 def rerank(spec: ArmModelSpec, solution: BatchSolution, inp: BatchInput, options: SolveOptions,
-           prior: PosturePrior, ropts: PriorRankingOptions = PriorRankingOptions()) -> BatchSolution:
+           prior: PosturePrior, ropts: PriorRankingOptions = PriorRankingOptions(),
+           parts: dict[str, np.ndarray] | None = None) -> BatchSolution:
     """The candidates of ``solution`` (solved from ``inp`` with ``options``, covariance on)
-    re-ranked as described in the module doc. Weights are folded into the parts' sum only."""
+    re-ranked as described in the module doc. Weights are folded into the parts' sum only.
+    ``parts``: :func:`plausibility` of the same arguments when already computed (it does not
+    depend on the prior, so re-ranking with another prior need not redo it)."""
     valid = solution.valid
-    p = plausibility(spec, solution, inp, options, ropts)
+    p = parts if parts is not None else plausibility(spec, solution, inp, options, ropts)
     excess = p["excess_rad"]
     prior_cost = prior.cost(p["up_dir"], p["fore_dir"])
     if ropts.obstacles is not None:
